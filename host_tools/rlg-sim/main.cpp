@@ -1,0 +1,175 @@
+// rlg-sim: simulate a dithered ring laser gyro, write its ADC capture and
+// truth files, and print a validation report of the physics.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "rlg/sim/capture.hpp"
+#include "rlg/sim/scenario.hpp"
+#include "rlg/sim/simulator.hpp"
+#include "rlg/sim/units.hpp"
+#include "rlg/sim/validation.hpp"
+
+namespace {
+
+using namespace rlg::sim;
+
+/// Fans truth out to the capture writer and the in-memory collector.
+class Tee final : public TruthSink {
+ public:
+  Tee(TruthSink* a, TruthSink* b) : a_(a), b_(b) {}
+  void on_crossing(const CrossingTruth& c) override {
+    if (a_) a_->on_crossing(c);
+    if (b_) b_->on_crossing(c);
+  }
+  void on_period(const PeriodTruth& p) override {
+    if (a_) a_->on_period(p);
+    if (b_) b_->on_period(p);
+  }
+
+ private:
+  TruthSink* a_;
+  TruthSink* b_;
+};
+
+void print_report(const Simulator& sim, const ValidationReport& r) {
+  const auto& d = sim.derived();
+  const auto& sc = sim.scenario();
+  fmt::print("\nrlg-sim validation report: scenario \"{}\", {:.1f} s simulated\n", sc.name, r.duration_s);
+  fmt::print("  gyro: K = {:.1f} fringes/rad ({:.4f} arcsec/fringe), lock-in {:.1f} deg/h = {:.2f} rad/s of beat\n",
+             d.scale_factor_fringes_per_rad, d.fringe_arcsec, sc.lockin_deg_per_h, d.lockin_beat_rad_per_s);
+  fmt::print("  dither: {:.1f} Hz, {:.2f} arcsec amplitude, {:.1f} kHz peak beat; beat bound {:.1f} kHz vs Nyquist {:.1f} kHz\n",
+             sc.dither_frequency_hz, d.dither_amplitude_rad / kRadPerArcsec, d.dither_peak_beat_hz / 1e3,
+             r.max_beat_hz / 1e3, r.nyquist_hz / 1e3);
+  fmt::print("  crossings: {} found, {:.0f} expected (2 f_d T)\n", r.crossings, r.crossings_expected);
+  fmt::print("  stationary phase (eq. 3) vs integration, {} crossings: correlation {:.6f}, slope {:.5f}, "
+             "residual {:.3e} rad rms (errors {:.3e} rad rms)\n",
+             r.crossings_compared, r.sp_correlation, r.sp_slope, r.sp_residual_rms_rad, r.crossing_error_rms_rad);
+  fmt::print("  ARW of the dither-free counts: {:.3e} deg/sqrt(h) (+-{:.0f} %), theory {:.3e} deg/sqrt(h)\n",
+             r.arw_deg_rt_h, 100.0 * r.arw_ci_fraction, r.arw_theory_deg_rt_h);
+  fmt::print("  counts identity (dither-free = input + sum of crossing errors): max residual {:.2e} fringe over {} periods\n",
+             r.identity_max_residual_fringes, r.identity_periods);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Simulate a mechanically dithered ring laser gyro: beat equation with dither, lock-in and noise; "
+               "writes the two photodiode ADC channels as a capture with truth files and prints a validation report."};
+  std::string scenario_name = "paper";
+  std::vector<std::string> overrides;
+  double duration_s = 0;
+  std::uint64_t seed = 0;
+  bool seed_given = false;
+  std::string out_dir = "out/sim";
+  bool no_capture = false;
+  bool quiet = false;
+  bool list = false;
+  std::string show;
+  app.add_option("-s,--scenario", scenario_name, "built-in scenario name (paper, paper-noisy) or a JSON file")
+      ->capture_default_str();
+  app.add_option("--set", overrides, "override a scenario field, e.g. --set adc.bits=12 (repeatable)");
+  app.add_option("-d,--duration", duration_s, "simulated duration in s (default: the scenario's duration_s)");
+  app.add_option("--seed", seed, "random seed (default: the scenario's)")->each([&](const std::string&) { seed_given = true; });
+  app.add_option("-o,--out", out_dir, "output folder for capture.bin, capture.json, truth_*.csv, report.json")
+      ->capture_default_str();
+  app.add_flag("--no-capture", no_capture, "do not write the capture and truth files (report only)");
+  app.add_flag("-q,--quiet", quiet, "no progress line");
+  app.add_flag("--list-scenarios", list, "list the built-in scenarios and exit");
+  app.add_option("--show-scenario", show, "print a built-in scenario's JSON (to copy and edit) and exit");
+  CLI11_PARSE(app, argc, argv);
+
+  if (list) {
+    for (const auto& n : builtin_scenario_names()) {
+      const Scenario s = load_scenario(n);
+      fmt::print("{:12s} {}\n", n, s.description);
+    }
+    return 0;
+  }
+  if (!show.empty()) {
+    const auto text = builtin_scenario_text(show);
+    if (text.empty()) {
+      fmt::print(stderr, "rlg-sim: no built-in scenario \"{}\"\n", show);
+      return 2;
+    }
+    fmt::print("{}", text);
+    return 0;
+  }
+
+  Scenario sc;
+  try {
+    std::filesystem::path base;
+    nlohmann::json doc = scenario_document(scenario_name, &base);
+    for (const auto& o : overrides) apply_override(doc, o);
+    if (duration_s > 0) doc["duration_s"] = duration_s;
+    if (seed_given) doc["seed"] = seed;
+    try {
+      sc = parse_scenario(doc, base);
+    } catch (const ScenarioError& e) {
+      throw ScenarioError(fmt::format("{}: {}", scenario_name, e.what()));
+    }
+  } catch (const ScenarioError& e) {
+    fmt::print(stderr, "rlg-sim: invalid scenario: {}\n", e.what());
+    return 2;
+  }
+
+  try {
+    Simulator sim(sc);
+    TruthCollector collector;
+    std::unique_ptr<CaptureWriter> writer;
+    if (!no_capture) writer = std::make_unique<CaptureWriter>(out_dir, sim);
+    Tee tee(writer.get(), &collector);
+    sim.set_truth_sink(&tee);
+
+    const std::int64_t total = sim.total_samples();
+    constexpr std::int64_t kBlock = 1 << 16;
+    std::vector<std::int16_t> buf(2 * kBlock);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto last = t0;
+    const bool show_progress = !quiet && sc.duration_s > 2.0;
+    for (std::int64_t done = 0; done < total;) {
+      const std::int64_t n = std::min(kBlock, total - done);
+      std::span<std::int16_t> block(buf.data(), static_cast<std::size_t>(2 * n));
+      sim.generate(block);
+      if (writer) writer->write_samples(block);
+      done += n;
+      const auto now = std::chrono::steady_clock::now();
+      if (show_progress && (now - last > std::chrono::milliseconds(500) || done == total)) {
+        last = now;
+        const double wall = std::chrono::duration<double>(now - t0).count();
+        const double simulated = static_cast<double>(done) / sc.sample_rate_hz;
+        const double eta = wall > 0 ? (sc.duration_s - simulated) / (simulated / wall) : 0.0;
+        fmt::print(stderr, "\rrlg-sim: {:5.1f} %  {:8.1f} / {:.1f} s simulated, {:5.1f}x real time, {:4.0f} s left ",
+                   100.0 * static_cast<double>(done) / static_cast<double>(total), simulated, sc.duration_s,
+                   wall > 0 ? simulated / wall : 0.0, eta);
+      }
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (show_progress) fmt::print(stderr, "\n");
+
+    const ValidationReport report = validate(sim, collector);
+    nlohmann::json run = {{"wall_s", wall},
+                          {"real_time_factor", wall > 0 ? sc.duration_s / wall : 0.0},
+                          {"clipped_codes", sim.stats().clipped_samples}};
+    if (writer) {
+      writer->finish(run);
+      nlohmann::json rep = report.to_json();
+      rep["run"] = run;
+      std::ofstream(std::filesystem::path(out_dir) / "report.json") << rep.dump(2) << "\n";
+    }
+    print_report(sim, report);
+    fmt::print("  speed: {:.1f} s simulated in {:.1f} s wall ({:.1f}x real time); {} clipped ADC codes\n",
+               sc.duration_s, wall, sc.duration_s / wall, sim.stats().clipped_samples);
+    if (writer) fmt::print("  wrote {}/capture.bin, capture.json, truth_crossings.csv, truth_periods.csv, report.json\n", out_dir);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "rlg-sim: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

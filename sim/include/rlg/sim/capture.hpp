@@ -1,0 +1,60 @@
+// Capture files: raw little-endian interleaved int16 (ch1, ch2, ch1, ch2, ...)
+// plus a JSON sidecar that names every parameter needed to replay them, and
+// the truth files the simulator writes next to them.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "rlg/sim/simulator.hpp"
+
+namespace rlg::sim {
+
+class CaptureError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// What a sidecar declares about its capture.
+struct CaptureInfo {
+  std::filesystem::path data_file;
+  double sample_rate_hz = 0.0;
+  int bits = 0;
+  double full_scale_v = 0.0;
+  std::int64_t sample_pairs = 0;
+  nlohmann::json sidecar;
+};
+
+/// Read a sidecar and check its capture: format, fields, and that the data
+/// file holds exactly the declared number of sample pairs. Throws
+/// CaptureError naming the file, the field, and expected versus actual size.
+CaptureInfo read_capture_info(const std::filesystem::path& sidecar_path);
+
+/// Writes capture.bin + capture.json and the truth CSVs into a folder.
+class CaptureWriter final : public TruthSink {
+ public:
+  CaptureWriter(const std::filesystem::path& dir, const Simulator& sim);
+  void write_samples(std::span<const std::int16_t> interleaved);
+  void on_crossing(const CrossingTruth& c) override;
+  void on_period(const PeriodTruth& p) override;
+  /// Flush and write the sidecar (with the final sample count).
+  void finish(const nlohmann::json& extra = {});
+
+ private:
+  std::filesystem::path dir_;
+  const Simulator& sim_;
+  std::ofstream bin_;
+  std::ofstream crossings_;
+  std::ofstream periods_;
+  std::int64_t pairs_ = 0;
+};
+
+/// The sidecar document for a simulator's capture of `pairs` sample pairs.
+nlohmann::json make_sidecar(const Simulator& sim, std::int64_t pairs, const std::string& data_file);
+
+}  // namespace rlg::sim

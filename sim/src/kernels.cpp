@@ -1,0 +1,136 @@
+#include "kernels.hpp"
+
+#include <algorithm>
+
+#include "rlg/sim/units.hpp"
+
+namespace rlg::sim::kernels {
+
+namespace {
+
+template <NoiseInjectionModel Model>
+[[gnu::always_inline]] inline void grid_body(const GridParams& params, int j0, int j1, const GridOut& out) {
+  const GridParams p = params;  // local copies: no aliasing with the outputs
+  double* __restrict theta = out.theta;
+  double* __restrict dangle = out.dangle;
+  double* __restrict W = out.W;
+  double* __restrict Wd = out.Wd;
+  double* __restrict er = out.er;
+  double* __restrict ei = out.ei;
+  double* __restrict qr = out.qr;
+  double* __restrict qi = out.qi;
+  for (int j = j0; j < j1; ++j) {
+    const double jd = static_cast<double>(j);
+    const double y = p.y0 + p.dy * jd;
+    const double x = kPi * (y - p.kr);
+    const auto scx = fastmath::sincos_half_range(x);
+    const DitherState ds = dither_shape(Model, p.w_d, p.a_prev, p.a_next, p.sign, x, scx.sin, scx.cos);
+    const double th = (p.in_rem + p.w_in_dt * jd) + p.twopiK * ds.angle_rad;
+    theta[j] = th;
+    dangle[j] = ds.angle_rad;
+    W[j] = p.w_in + p.twopiK * ds.rate_rad_per_s;
+    Wd[j] = p.rd_in + p.twopiK * ds.accel_rad_per_s2;
+  }
+  // Second loop (GCC 12 vectorises the two halves separately, not fused).
+  for (int j = j0; j < j1; ++j) {
+    const auto e = fastmath::sincos(theta[j]);
+    er[j] = e.cos;
+    ei[j] = e.sin;
+    qr[j] = p.c_re * e.cos - p.c_im * e.sin;
+    qi[j] = p.c_re * e.sin + p.c_im * e.cos;
+  }
+}
+
+}  // namespace
+
+RLG_SIM_CLONES void grid_angle_envelope(const GridParams& p, int j0, int j1, const GridOut& o) {
+  grid_body<NoiseInjectionModel::AngleEnvelope>(p, j0, j1, o);
+}
+RLG_SIM_CLONES void grid_rate_envelope(const GridParams& p, int j0, int j1, const GridOut& o) {
+  grid_body<NoiseInjectionModel::RateEnvelope>(p, j0, j1, o);
+}
+
+RLG_SIM_CLONES void magnus(int n, double h, const double* __restrict qr, const double* __restrict qi,
+                           const double* __restrict W, double* __restrict ur, double* __restrict ui,
+                           double* __restrict vr, double* __restrict vi) {
+  const double h2_12 = h * h / 12.0;
+  for (int j = 0; j < n; ++j) {
+    // beta = i conj(q)/2, beta' = W conj(q)/2 (see simulator.cpp)
+    const double b0r = 0.5 * qi[j], b0i = 0.5 * qr[j];
+    const double b1r = 0.5 * qi[j + 1], b1i = 0.5 * qr[j + 1];
+    const double d0r = 0.5 * W[j] * qr[j], d0i = -0.5 * W[j] * qi[j];
+    const double d1r = 0.5 * W[j + 1] * qr[j + 1], d1i = -0.5 * W[j + 1] * qi[j + 1];
+    const double Br = 0.5 * h * (b0r + b1r) + h2_12 * (d0r - d1r);
+    const double Bi = 0.5 * h * (b0i + b1i) + h2_12 * (d0i - d1i);
+    const double alpha = 2.0 * h2_12 * (b1i * b0r - b1r * b0i);
+    const double s2 = Br * Br + Bi * Bi - alpha * alpha;
+    const double C = 1.0 + s2 * (0.5 + s2 / 24.0);
+    const double S = 1.0 + s2 * (1.0 / 6.0 + s2 / 120.0);
+    ur[j] = C;
+    ui[j] = S * alpha;
+    vr[j] = S * Br;
+    vi[j] = S * Bi;
+  }
+}
+
+RLG_SIM_CLONES std::int64_t readout(int n, const ReadoutParams& params, const double* __restrict er,
+                                    const double* __restrict ei, const double* __restrict qr,
+                                    const double* __restrict qi, const double* __restrict W,
+                                    const double* __restrict Wd, const double* __restrict pr,
+                                    const double* __restrict pi, const double* __restrict rr,
+                                    const double* __restrict ri, const double* __restrict noise1,
+                                    const double* __restrict noise2, std::int16_t* __restrict out) {
+  const ReadoutParams p = params;
+  std::int64_t clipped = 0;
+  for (int s = 0; s < n; ++s) {
+    const int j = s * p.stride;
+    // z = p / r
+    const double nr = 1.0 / (rr[j] * rr[j] + ri[j] * ri[j]);
+    const double zr = (pr[j] * rr[j] + pi[j] * ri[j]) * nr;
+    const double zi = (pi[j] * rr[j] - pr[j] * ri[j]) * nr;
+    const double er_ = er[j] * zr - ei[j] * zi;  // e^{i psi}
+    const double ei_ = er[j] * zi + ei[j] * zr;
+    const double qzr = qr[j] * zr - qi[j] * zi;  // q z: lock-in term
+    const double qzi = qr[j] * zi + qi[j] * zr;
+    const double om = W[j] + qzr;                // psi'
+    const double omd = Wd[j] - qzi * om;         // psi''
+    const double h1r = er_ * p.rho_re - ei_ * p.rho_im;  // e^{i psi_H1}
+    const double h1i = er_ * p.rho_im + ei_ * p.rho_re;
+    const double h2r = h1r * p.quad_re - h1i * p.quad_im;
+    const double h2i = h1r * p.quad_im + h1i * p.quad_re;
+    // First-order low-pass on a sinusoid of slowly varying frequency:
+    // response u e^{i psi}, u = 1/(1 + i w T) + i w' T^2 / (1 + i w T)^3.
+    // T = 0 gives u = 1 exactly.
+    const double a1 = om * p.T1;
+    const double den1 = 1.0 / (1.0 + a1 * a1);
+    const double w1r = den1, w1i = -a1 * den1;
+    const double w1sr = w1r * w1r - w1i * w1i, w1si = 2.0 * w1r * w1i;
+    const double w13r = w1sr * w1r - w1si * w1i, w13i = w1sr * w1i + w1si * w1r;
+    const double k1 = omd * p.T1 * p.T1;
+    const double u1r = w1r - k1 * w13i, u1i = w1i + k1 * w13r;
+    const double a2 = om * p.T2;
+    const double den2 = 1.0 / (1.0 + a2 * a2);
+    const double w2r = den2, w2i = -a2 * den2;
+    const double w2sr = w2r * w2r - w2i * w2i, w2si = 2.0 * w2r * w2i;
+    const double w23r = w2sr * w2r - w2si * w2i, w23i = w2sr * w2i + w2si * w2r;
+    const double k2 = omd * p.T2 * p.T2;
+    const double u2r = w2r - k2 * w23i, u2i = w2i + k2 * w23r;
+    const double y1 = h1r * u1i + h1i * u1r;  // Im(h1 u1) = sin(psi_H1), filtered
+    const double y2 = h2r * u2r - h2i * u2i;  // Re(h2 u2) = sin(psi_H2), filtered
+    const double v1 = p.o1 + p.a1 * y1 + noise1[s];
+    const double v2 = p.o2 + p.a2 * y2 + noise2[s];
+    double c1 = fastmath::round_nearest(v1 * p.scale);
+    double c2 = fastmath::round_nearest(v2 * p.scale);
+    // A code at either rail counts as clipped (the ADC cannot tell).
+    const int clip1 = static_cast<int>(c1 >= p.code_max) | static_cast<int>(c1 <= p.code_min);
+    const int clip2 = static_cast<int>(c2 >= p.code_max) | static_cast<int>(c2 <= p.code_min);
+    c1 = std::min(std::max(c1, p.code_min), p.code_max);
+    c2 = std::min(std::max(c2, p.code_min), p.code_max);
+    clipped += clip1 + clip2;
+    out[2 * s] = static_cast<std::int16_t>(static_cast<int>(c1));
+    out[2 * s + 1] = static_cast<std::int16_t>(static_cast<int>(c2));
+  }
+  return clipped;
+}
+
+}  // namespace rlg::sim::kernels

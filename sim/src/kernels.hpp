@@ -1,0 +1,73 @@
+// Vectorisable inner loops of the simulator. Each kernel works on plain
+// arrays with no calls and no data-dependent branches, so the compiler turns
+// it into SIMD code; RLG_SIM_CLONES adds AVX2 and AVX-512 clones chosen at
+// run time. Every clone executes the same IEEE operations in the same order
+// (no FMA: -ffp-contract=off, and these targets do not enable FMA), so the
+// output bits do not depend on the machine.
+#pragma once
+
+#include <cstdint>
+
+#include "rlg/sim/fastmath.hpp"
+#include "rlg/sim/physics.hpp"
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+#define RLG_SIM_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define RLG_SIM_CLONES
+#endif
+
+namespace rlg::sim::kernels {
+
+struct GridOut {
+  double* __restrict theta;
+  double* __restrict dangle;
+  double* __restrict W;
+  double* __restrict Wd;
+  double* __restrict er;
+  double* __restrict ei;
+  double* __restrict qr;
+  double* __restrict qi;
+};
+
+/// Unperturbed motion on grid points [j0, j1) of one half cycle (amplitudes
+/// a_prev, a_next fixed), constant input rate: Theta, dither angle, W, W',
+/// e^{i Theta} and q = c e^{i Theta}.
+struct GridParams {
+  double y0, dy;          // y = y0 + dy j; x = pi (y - kr)
+  double kr;              // round(y) on this range
+  double a_prev, a_next;  // amplitudes of half cycles k-1, k
+  double sign;            // (-1)^k
+  double w_d;             // dither angular frequency
+  double twopiK;
+  double in_rem, w_in_dt, w_in, rd_in;  // input: Theta_in = in_rem + w_in_dt * j
+  double c_re, c_im;      // lock-in W_L e^{i phi_L}
+};
+
+void grid_angle_envelope(const GridParams& p, int j0, int j1, const GridOut& o);
+void grid_rate_envelope(const GridParams& p, int j0, int j1, const GridOut& o);
+
+/// Magnus propagators for intervals [j, j+1), j in [0, n).
+void magnus(int n, double h, const double* __restrict qr, const double* __restrict qi,
+            const double* __restrict W, double* __restrict ur, double* __restrict ui,
+            double* __restrict vr, double* __restrict vi);
+
+struct ReadoutParams {
+  double rho_re, rho_im;    // e^{i(phi_L0 + beta)}
+  double quad_re, quad_im;  // e^{i eps}
+  double T1, T2;
+  double a1, a2, o1, o2;    // amplitude and offset, V
+  double scale;             // codes per volt
+  double code_min, code_max;
+  int stride;               // grid points per sample
+};
+
+/// ADC codes for n samples; noise1/noise2 are the additive noise voltages.
+/// Returns the number of clipped codes.
+std::int64_t readout(int n, const ReadoutParams& p, const double* __restrict er, const double* __restrict ei,
+                     const double* __restrict qr, const double* __restrict qi, const double* __restrict W,
+                     const double* __restrict Wd, const double* __restrict pr, const double* __restrict pi,
+                     const double* __restrict rr, const double* __restrict ri, const double* __restrict noise1,
+                     const double* __restrict noise2, std::int16_t* __restrict out);
+
+}  // namespace rlg::sim::kernels

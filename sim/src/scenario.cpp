@@ -1,0 +1,518 @@
+#include "rlg/sim/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "rlg/sim/units.hpp"
+
+namespace rlg::sim {
+
+namespace builtin {
+extern const std::string_view paper_json;
+extern const std::string_view paper_noisy_json;
+}  // namespace builtin
+
+namespace {
+
+using nlohmann::json;
+
+const char* type_name(const json& v) {
+  switch (v.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::boolean: return "boolean";
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned: return "integer";
+    case json::value_t::number_float: return "number";
+    case json::value_t::string: return "string";
+    case json::value_t::array: return "array";
+    case json::value_t::object: return "object";
+    default: return "value";
+  }
+}
+
+/// Walks one JSON object: every read marks a key as known; finish() refuses
+/// the keys nobody asked for.
+class ObjectReader {
+ public:
+  ObjectReader(const json& obj, std::string path) : obj_(obj), path_(std::move(path)) {
+    if (!obj_.is_object()) {
+      throw ScenarioError(fmt::format("{}: expected an object, got {}", where(), type_name(obj_)));
+    }
+  }
+
+  std::string field(std::string_view key) const {
+    return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
+  }
+
+  bool has(std::string_view key) {
+    known_.insert(std::string(key));
+    return obj_.contains(key);
+  }
+
+  /// A number in [lo, hi] (unit in the message).
+  void number(std::string_view key, double& out, double lo, double hi, std::string_view unit) {
+    if (!has(key)) return;
+    out = number_value(key, lo, hi, unit);
+  }
+  void optional_number(std::string_view key, std::optional<double>& out, double lo, double hi,
+                       std::string_view unit) {
+    if (!has(key)) return;
+    out = number_value(key, lo, hi, unit);
+  }
+  void integer(std::string_view key, int& out, int lo, int hi) {
+    if (!has(key)) return;
+    const json& v = obj_.at(key);
+    if (!v.is_number_integer() && !v.is_number_unsigned()) {
+      throw ScenarioError(fmt::format("{}: expected an integer in [{}, {}], got {}", field(key), lo, hi,
+                                      type_name(v)));
+    }
+    const auto i = v.get<long long>();
+    if (i < lo || i > hi) {
+      throw ScenarioError(fmt::format("{}: {} is out of range [{}, {}]", field(key), i, lo, hi));
+    }
+    out = static_cast<int>(i);
+  }
+  void unsigned64(std::string_view key, std::uint64_t& out) {
+    if (!has(key)) return;
+    const json& v = obj_.at(key);
+    if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<long long>() >= 0)) {
+      throw ScenarioError(
+          fmt::format("{}: expected a non-negative integer, got {}", field(key), type_name(v)));
+    }
+    out = v.get<std::uint64_t>();
+  }
+  void string(std::string_view key, std::string& out) {
+    if (!has(key)) return;
+    const json& v = obj_.at(key);
+    if (!v.is_string()) {
+      throw ScenarioError(fmt::format("{}: expected a string, got {}", field(key), type_name(v)));
+    }
+    out = v.get<std::string>();
+  }
+  template <typename E>
+  void choice(std::string_view key, E& out, std::initializer_list<std::pair<const char*, E>> options) {
+    if (!has(key)) return;
+    const json& v = obj_.at(key);
+    std::string allowed;
+    for (const auto& [name, value] : options) allowed += fmt::format("{}\"{}\"", allowed.empty() ? "" : ", ", name);
+    if (!v.is_string()) {
+      throw ScenarioError(fmt::format("{}: expected one of {}, got {}", field(key), allowed, type_name(v)));
+    }
+    const auto s = v.get<std::string>();
+    for (const auto& [name, value] : options) {
+      if (s == name) {
+        out = value;
+        return;
+      }
+    }
+    throw ScenarioError(fmt::format("{}: \"{}\" is not one of {}", field(key), s, allowed));
+  }
+  /// A nested object, or nullptr when absent.
+  const json* object(std::string_view key) {
+    if (!has(key)) return nullptr;
+    return &obj_.at(key);
+  }
+
+  void finish() const {
+    std::string allowed;
+    for (const auto& k : known_) allowed += fmt::format("{}{}", allowed.empty() ? "" : ", ", k);
+    for (const auto& [k, v] : obj_.items()) {
+      if (!known_.count(k)) {
+        throw ScenarioError(fmt::format("{}: unknown field (allowed here: {})", field(k), allowed));
+      }
+    }
+  }
+
+ private:
+  std::string where() const { return path_.empty() ? std::string("scenario") : path_; }
+
+  double number_value(std::string_view key, double lo, double hi, std::string_view unit) {
+    const json& v = obj_.at(key);
+    if (!v.is_number()) {
+      throw ScenarioError(fmt::format("{}: expected a number in [{}, {}] {}, got {}", field(key), lo, hi,
+                                      unit, type_name(v)));
+    }
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) {
+      throw ScenarioError(fmt::format("{}: value is not finite (allowed [{}, {}] {})", field(key), lo, hi, unit));
+    }
+    if (d < lo || d > hi) {
+      throw ScenarioError(fmt::format("{}: {} is out of range [{}, {}] {}", field(key), d, lo, hi, unit));
+    }
+    return d;
+  }
+
+  const json& obj_;
+  std::string path_;
+  std::set<std::string> known_;
+};
+
+std::vector<RatePoint> load_profile(const std::filesystem::path& file, const std::string& field) {
+  std::ifstream in(file);
+  if (!in) throw ScenarioError(fmt::format("{}: cannot open rate profile \"{}\"", field, file.string()));
+  std::vector<RatePoint> pts;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty() || line[0] == '#') continue;
+    if (lineno == 1 && line.find_first_of("0123456789-+.") != 0) continue;  // header
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ls(line);
+    RatePoint p{};
+    std::string extra;
+    if (!(ls >> p.time_s >> p.rate_deg_per_h) || (ls >> extra) || !std::isfinite(p.time_s) ||
+        !std::isfinite(p.rate_deg_per_h)) {
+      throw ScenarioError(fmt::format("{}: \"{}\" line {}: expected \"time_s,rate_deg_per_h\"", field,
+                                      file.string(), lineno));
+    }
+    if (!pts.empty() && p.time_s <= pts.back().time_s) {
+      throw ScenarioError(
+          fmt::format("{}: \"{}\" line {}: time {} s is not after the previous {} s", field, file.string(),
+                      lineno, p.time_s, pts.back().time_s));
+    }
+    pts.push_back(p);
+  }
+  if (pts.empty()) throw ScenarioError(fmt::format("{}: rate profile \"{}\" has no points", field, file.string()));
+  return pts;
+}
+
+}  // namespace
+
+Scenario parse_scenario(const json& doc, const std::filesystem::path& base_dir) {
+  Scenario s;
+  ObjectReader top(doc, "");
+  top.string("name", s.name);
+  top.string("description", s.description);
+  top.unsigned64("seed", s.seed);
+  top.number("duration_s", s.duration_s, 1e-3, 1e6, "s");
+  top.optional_number("initial_phase_deg", s.initial_phase_deg, -360.0, 360.0, "deg");
+
+  if (const json* g = top.object("gyro")) {
+    ObjectReader r(*g, "gyro");
+    r.number("path_length_m", s.path_length_m, 0.01, 10.0, "m");
+    r.choice("geometry", s.geometry, {{"triangle", Geometry::Triangle}, {"square", Geometry::Square}});
+    r.number("wavelength_nm", s.wavelength_nm, 100.0, 20000.0, "nm");
+    r.finish();
+  }
+  if (const json* in = top.object("input")) {
+    ObjectReader r(*in, "input");
+    r.choice("kind", s.input_kind,
+             {{"earth", InputKind::Earth}, {"constant", InputKind::Constant}, {"profile", InputKind::Profile}});
+    if (s.input_kind == InputKind::Earth) {
+      r.number("latitude_deg", s.latitude_deg, -90.0, 90.0, "deg");
+      r.choice("axis", s.earth_axis, {{"up", EarthAxis::Up}, {"north", EarthAxis::North}, {"east", EarthAxis::East}});
+    } else if (s.input_kind == InputKind::Constant) {
+      r.number("rate_deg_per_h", s.constant_rate_deg_per_h, -3.6e6, 3.6e6, "deg/h");
+    } else {
+      r.string("file", s.profile_file);
+      if (s.profile_file.empty()) throw ScenarioError("input.file: a profile input needs a file name");
+      std::filesystem::path p(s.profile_file);
+      if (p.is_relative() && !base_dir.empty()) p = base_dir / p;
+      s.profile = load_profile(p, "input.file");
+      for (const auto& pt : s.profile) {
+        if (std::fabs(pt.rate_deg_per_h) > 3.6e6) {
+          throw ScenarioError(fmt::format("input.file: rate {} deg/h at {} s is out of range [-3.6e6, 3.6e6] deg/h",
+                                          pt.rate_deg_per_h, pt.time_s));
+        }
+      }
+    }
+    r.finish();
+  }
+  if (const json* d = top.object("dither")) {
+    ObjectReader r(*d, "dither");
+    r.number("frequency_hz", s.dither_frequency_hz, 10.0, 5000.0, "Hz");
+    const bool has_beat = r.has("peak_beat_hz");
+    const bool has_amp = r.has("amplitude_arcsec");
+    if (has_beat && has_amp) {
+      throw ScenarioError("dither: give either peak_beat_hz or amplitude_arcsec, not both");
+    }
+    if (has_amp) {
+      s.dither_peak_beat_hz.reset();
+      r.optional_number("amplitude_arcsec", s.dither_amplitude_arcsec, 0.0, 3600.0, "arcsec");
+    } else if (has_beat) {
+      r.optional_number("peak_beat_hz", s.dither_peak_beat_hz, 0.0, 5.0e6, "Hz");
+    }
+    r.number("initial_phase_deg", s.dither_initial_phase_deg, -360.0, 360.0, "deg");
+    if (const json* ni = r.object("noise_injection")) {
+      ObjectReader n(*ni, "dither.noise_injection");
+      n.choice("model", s.noise_model,
+               {{"angle_envelope", NoiseInjectionModel::AngleEnvelope},
+                {"rate_envelope", NoiseInjectionModel::RateEnvelope}});
+      n.number("sigma_percent", s.noise_injection_percent, 0.0, 20.0, "%");
+      n.finish();
+    }
+    r.finish();
+  }
+  if (const json* l = top.object("lockin")) {
+    ObjectReader r(*l, "lockin");
+    r.number("rate_deg_per_h", s.lockin_deg_per_h, 0.0, 1.0e5, "deg/h");
+    r.number("phase_deg", s.lockin_phase_deg, -360.0, 360.0, "deg");
+    if (const json* dr = r.object("drift")) {
+      ObjectReader n(*dr, "lockin.drift");
+      n.number("magnitude_percent", s.lockin_drift_percent, -90.0, 300.0, "% over the run");
+      n.number("phase_deg", s.lockin_phase_drift_deg, -360.0, 360.0, "deg over the run");
+      n.finish();
+    }
+    r.finish();
+  }
+  if (const json* q = top.object("intrinsic_noise")) {
+    ObjectReader r(*q, "intrinsic_noise");
+    r.number("arw_deg_per_rt_h", s.intrinsic_arw_deg_per_rt_h, 0.0, 1.0, "deg/sqrt(h)");
+    r.finish();
+  }
+  if (const json* ro = top.object("readout")) {
+    ObjectReader r(*ro, "readout");
+    r.number("offset_angle_deg", s.offset_angle_deg, -360.0, 360.0, "deg");
+    r.number("quadrature_error_deg", s.quadrature_error_deg, -30.0, 30.0, "deg");
+    for (auto [key, ch] : {std::pair{"ch1", &s.ch1}, std::pair{"ch2", &s.ch2}}) {
+      if (const json* c = r.object(key)) {
+        ObjectReader cr(*c, fmt::format("readout.{}", key));
+        cr.number("amplitude_v", ch->amplitude_v, 0.0, 100.0, "V");
+        cr.number("offset_v", ch->offset_v, -100.0, 100.0, "V");
+        cr.number("bandwidth_hz", ch->bandwidth_hz, 0.0, 1.0e9, "Hz (0 = unlimited)");
+        cr.number("noise_v_rms", ch->noise_v_rms, 0.0, 10.0, "V rms");
+        cr.finish();
+      }
+    }
+    r.finish();
+  }
+  if (const json* a = top.object("adc")) {
+    ObjectReader r(*a, "adc");
+    r.integer("bits", s.adc_bits, 8, 16);
+    r.number("full_scale_v", s.adc_full_scale_v, 1e-3, 100.0, "V");
+    r.number("sample_rate_hz", s.sample_rate_hz, 1.0e3, 20.0e6, "Hz");
+    r.finish();
+  }
+  if (const json* it = top.object("integrator")) {
+    ObjectReader r(*it, "integrator");
+    r.integer("substeps", s.integrator_substeps, 1, 16);
+    r.finish();
+  }
+  if (const json* t = top.object("truth")) {
+    ObjectReader r(*t, "truth");
+    r.number("period_s", s.truth_period_s, 1e-4, 3600.0, "s");
+    r.finish();
+  }
+  top.finish();
+
+  // Cross-field checks.
+  const Derived d = derive(s);
+  const double nyquist_hz = 0.5 * s.sample_rate_hz;
+  if (d.max_beat_hz >= 0.8 * nyquist_hz) {
+    throw ScenarioError(fmt::format(
+        "adc.sample_rate_hz: {} Hz would alias the beat signal: the beat reaches {:.0f} Hz (dither plus input), "
+        "which must stay below 80 % of the Nyquist frequency ({:.0f} Hz); raise the sample rate to at least "
+        "{:.0f} Hz or lower the dither",
+        s.sample_rate_hz, d.max_beat_hz, nyquist_hz, d.max_beat_hz / 0.4));
+  }
+  const double per = s.truth_period_s * s.sample_rate_hz;
+  if (std::fabs(per - std::round(per)) > 1e-6 * per) {
+    throw ScenarioError(fmt::format("truth.period_s: {} s is not a whole number of samples at {} Hz",
+                                    s.truth_period_s, s.sample_rate_hz));
+  }
+  if (s.input_kind == InputKind::Profile && s.profile.front().time_s > 0.0) {
+    throw ScenarioError(fmt::format("input.file: the profile starts at {} s; it must start at or before 0 s",
+                                    s.profile.front().time_s));
+  }
+  return s;
+}
+
+Scenario parse_scenario_text(std::string_view text, std::string_view source_name,
+                             const std::filesystem::path& base_dir) {
+  json doc;
+  try {
+    doc = json::parse(text.begin(), text.end(), nullptr, true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    throw ScenarioError(fmt::format("{}: not valid JSON: {}", source_name, e.what()));
+  }
+  try {
+    return parse_scenario(doc, base_dir);
+  } catch (const ScenarioError& e) {
+    throw ScenarioError(fmt::format("{}: {}", source_name, e.what()));
+  }
+}
+
+std::vector<std::string> builtin_scenario_names() { return {"paper", "paper-noisy"}; }
+
+std::string_view builtin_scenario_text(std::string_view name) {
+  if (name == "paper") return builtin::paper_json;
+  if (name == "paper-noisy") return builtin::paper_noisy_json;
+  return {};
+}
+
+json scenario_document(const std::string& name_or_path, std::filesystem::path* base_dir) {
+  std::string text;
+  std::string source = name_or_path;
+  if (const auto b = builtin_scenario_text(name_or_path); !b.empty()) {
+    text = std::string(b);
+    source = fmt::format("built-in scenario \"{}\"", name_or_path);
+    if (base_dir) *base_dir = std::filesystem::current_path();
+  } else {
+    std::ifstream in(name_or_path, std::ios::binary);
+    if (!in) {
+      std::string names;
+      for (const auto& n : builtin_scenario_names()) names += " " + n;
+      throw ScenarioError(fmt::format("{}: no such scenario file (built-in names:{})", name_or_path, names));
+    }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+    if (base_dir) *base_dir = std::filesystem::absolute(name_or_path).parent_path();
+  }
+  try {
+    return json::parse(text, nullptr, true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    throw ScenarioError(fmt::format("{}: not valid JSON: {}", source, e.what()));
+  }
+}
+
+Scenario load_scenario(const std::string& name_or_path) {
+  std::filesystem::path base;
+  const json doc = scenario_document(name_or_path, &base);
+  try {
+    return parse_scenario(doc, base);
+  } catch (const ScenarioError& e) {
+    throw ScenarioError(fmt::format("{}: {}", name_or_path, e.what()));
+  }
+}
+
+void apply_override(json& doc, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ScenarioError(fmt::format("--set \"{}\": expected path=value, e.g. adc.bits=12", assignment));
+  }
+  const std::string path = assignment.substr(0, eq);
+  const std::string value_text = assignment.substr(eq + 1);
+  json value;
+  try {
+    value = json::parse(value_text);
+  } catch (const json::parse_error&) {
+    value = value_text;  // a bare word is a string: model=rate_envelope
+  }
+  json* node = &doc;
+  std::size_t start = 0;
+  for (;;) {
+    const auto dot = path.find('.', start);
+    const std::string key = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (key.empty()) throw ScenarioError(fmt::format("--set \"{}\": empty field name", assignment));
+    if (!node->is_object()) throw ScenarioError(fmt::format("--set \"{}\": {} is not an object", assignment, key));
+    if (dot == std::string::npos) {
+      (*node)[key] = value;
+      return;
+    }
+    node = &(*node)[key];
+    if (node->is_null()) *node = json::object();
+    start = dot + 1;
+  }
+}
+
+namespace {
+const char* name_of(Geometry g) { return g == Geometry::Triangle ? "triangle" : "square"; }
+const char* name_of(NoiseInjectionModel m) {
+  return m == NoiseInjectionModel::AngleEnvelope ? "angle_envelope" : "rate_envelope";
+}
+const char* name_of(EarthAxis a) {
+  return a == EarthAxis::Up ? "up" : (a == EarthAxis::North ? "north" : "east");
+}
+json channel_json(const ChannelReadout& c) {
+  return {{"amplitude_v", c.amplitude_v}, {"offset_v", c.offset_v}, {"bandwidth_hz", c.bandwidth_hz},
+          {"noise_v_rms", c.noise_v_rms}};
+}
+}  // namespace
+
+json to_json(const Scenario& s) {
+  json in;
+  switch (s.input_kind) {
+    case InputKind::Earth:
+      in = {{"kind", "earth"}, {"latitude_deg", s.latitude_deg}, {"axis", name_of(s.earth_axis)}};
+      break;
+    case InputKind::Constant: in = {{"kind", "constant"}, {"rate_deg_per_h", s.constant_rate_deg_per_h}}; break;
+    case InputKind::Profile: in = {{"kind", "profile"}, {"file", s.profile_file}}; break;
+  }
+  json dither = {{"frequency_hz", s.dither_frequency_hz},
+                 {"initial_phase_deg", s.dither_initial_phase_deg},
+                 {"noise_injection", {{"model", name_of(s.noise_model)}, {"sigma_percent", s.noise_injection_percent}}}};
+  if (s.dither_amplitude_arcsec) {
+    dither["amplitude_arcsec"] = *s.dither_amplitude_arcsec;
+  } else {
+    dither["peak_beat_hz"] = s.dither_peak_beat_hz.value_or(0.0);
+  }
+  json j = {
+      {"name", s.name},
+      {"description", s.description},
+      {"seed", s.seed},
+      {"duration_s", s.duration_s},
+      {"gyro", {{"path_length_m", s.path_length_m}, {"geometry", name_of(s.geometry)}, {"wavelength_nm", s.wavelength_nm}}},
+      {"input", in},
+      {"dither", dither},
+      {"lockin",
+       {{"rate_deg_per_h", s.lockin_deg_per_h},
+        {"phase_deg", s.lockin_phase_deg},
+        {"drift", {{"magnitude_percent", s.lockin_drift_percent}, {"phase_deg", s.lockin_phase_drift_deg}}}}},
+      {"intrinsic_noise", {{"arw_deg_per_rt_h", s.intrinsic_arw_deg_per_rt_h}}},
+      {"readout",
+       {{"offset_angle_deg", s.offset_angle_deg},
+        {"quadrature_error_deg", s.quadrature_error_deg},
+        {"ch1", channel_json(s.ch1)},
+        {"ch2", channel_json(s.ch2)}}},
+      {"adc", {{"bits", s.adc_bits}, {"full_scale_v", s.adc_full_scale_v}, {"sample_rate_hz", s.sample_rate_hz}}},
+      {"integrator", {{"substeps", s.integrator_substeps}}},
+      {"truth", {{"period_s", s.truth_period_s}}},
+  };
+  if (s.initial_phase_deg) j["initial_phase_deg"] = *s.initial_phase_deg;
+  return j;
+}
+
+Derived derive(const Scenario& s) {
+  Derived d{};
+  const double L = s.path_length_m;
+  const double lambda = s.wavelength_nm * 1e-9;
+  const double area = s.geometry == Geometry::Triangle ? std::sqrt(3.0) / 36.0 * L * L : L * L / 16.0;
+  d.scale_factor_fringes_per_rad = 4.0 * area / (L * lambda);
+  const double K = d.scale_factor_fringes_per_rad;
+  d.fringe_arcsec = 1.0 / K / kRadPerArcsec;
+  d.lockin_beat_rad_per_s = kTwoPi * K * deg_per_h_to_rad_per_s(s.lockin_deg_per_h);
+  const double wd = kTwoPi * s.dither_frequency_hz;
+  if (s.dither_amplitude_arcsec) {
+    d.dither_amplitude_rad = *s.dither_amplitude_arcsec * kRadPerArcsec;
+  } else {
+    d.dither_amplitude_rad = s.dither_peak_beat_hz.value_or(0.0) / (K * wd);
+  }
+  d.dither_peak_beat_hz = K * d.dither_amplitude_rad * wd;
+  switch (s.input_kind) {
+    case InputKind::Earth: {
+      const double lat = s.latitude_deg * kRadPerDeg;
+      const double f = s.earth_axis == EarthAxis::Up ? std::sin(lat)
+                       : s.earth_axis == EarthAxis::North ? std::cos(lat) : 0.0;
+      d.input_rate_rad_per_s = kEarthRate_rad_per_s * f;
+      d.max_input_rate_rad_per_s = std::fabs(d.input_rate_rad_per_s);
+      break;
+    }
+    case InputKind::Constant:
+      d.input_rate_rad_per_s = deg_per_h_to_rad_per_s(s.constant_rate_deg_per_h);
+      d.max_input_rate_rad_per_s = std::fabs(d.input_rate_rad_per_s);
+      break;
+    case InputKind::Profile:
+      d.input_rate_rad_per_s = 0.0;
+      for (const auto& p : s.profile) {
+        d.max_input_rate_rad_per_s = std::max(d.max_input_rate_rad_per_s, std::fabs(deg_per_h_to_rad_per_s(p.rate_deg_per_h)));
+      }
+      break;
+  }
+  d.intrinsic_beat_rad_per_rt_s = kTwoPi * K * arw_deg_rt_h_to_rad_rt_s(s.intrinsic_arw_deg_per_rt_h);
+  // Amplitudes are clamped to 1 +- 4 sigma of noise injection (simulator.cpp).
+  // The angle-envelope model adds the envelope's own derivative: |dA/dphi| is
+  // at most the step between two amplitudes (8 sigma), so |rate| <= w (A + dA).
+  const double amp_max = 1.0 + 12.0 * s.noise_injection_percent / 100.0;
+  d.max_beat_hz = d.dither_peak_beat_hz * amp_max + K * d.max_input_rate_rad_per_s +
+                  d.lockin_beat_rad_per_s * (1.0 + std::fabs(s.lockin_drift_percent) / 100.0) / kTwoPi;
+  return d;
+}
+
+}  // namespace rlg::sim
