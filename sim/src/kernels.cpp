@@ -73,7 +73,36 @@ RLG_SIM_CLONES void magnus(int n, double h, const double* __restrict qr, const d
   }
 }
 
-RLG_SIM_CLONES std::int64_t readout(int n, const ReadoutParams& params, const double* __restrict er,
+RLG_SIM_CLONES void pair_products(int n_pairs, const double* __restrict ur, const double* __restrict ui,
+                                  const double* __restrict vr, const double* __restrict vi, double* __restrict u2r,
+                                  double* __restrict u2i, double* __restrict v2r, double* __restrict v2i) {
+  for (int k = 0; k < n_pairs; ++k) {
+    const int a = 2 * k;      // U0 = U_{2k}
+    const int b = 2 * k + 1;  // U1 = U_{2k+1}
+    // u = u1 u0 + v1 conj(v0);  v = u1 v0 + v1 conj(u0)
+    u2r[k] = (ur[b] * ur[a] - ui[b] * ui[a]) + (vr[b] * vr[a] + vi[b] * vi[a]);
+    u2i[k] = (ur[b] * ui[a] + ui[b] * ur[a]) + (vi[b] * vr[a] - vr[b] * vi[a]);
+    v2r[k] = (ur[b] * vr[a] - ui[b] * vi[a]) + (vr[b] * ur[a] + vi[b] * ui[a]);
+    v2i[k] = (ur[b] * vi[a] + ui[b] * vr[a]) + (vi[b] * ur[a] - vr[b] * ui[a]);
+  }
+}
+
+RLG_SIM_CLONES void odd_points(int n_pairs, const double* __restrict ur, const double* __restrict ui,
+                               const double* __restrict vr, const double* __restrict vi, double* __restrict pr,
+                               double* __restrict pi, double* __restrict rr, double* __restrict ri) {
+  for (int k = 0; k < n_pairs; ++k) {
+    const int a = 2 * k;
+    const double p0r = pr[a], p0i = pi[a], r0r = rr[a], r0i = ri[a];
+    // p' = u p + v r ; r' = conj(v) p + conj(u) r
+    pr[a + 1] = (ur[a] * p0r - ui[a] * p0i) + (vr[a] * r0r - vi[a] * r0i);
+    pi[a + 1] = (ur[a] * p0i + ui[a] * p0r) + (vr[a] * r0i + vi[a] * r0r);
+    rr[a + 1] = (vr[a] * p0r + vi[a] * p0i) + (ur[a] * r0r + ui[a] * r0i);
+    ri[a + 1] = (vr[a] * p0i - vi[a] * p0r) + (ur[a] * r0i - ui[a] * r0r);
+  }
+}
+
+template <int Stride, bool SameT>
+[[gnu::always_inline]] inline std::int64_t readout_impl(int n, const ReadoutParams& params, const double* __restrict er,
                                     const double* __restrict ei, const double* __restrict qr,
                                     const double* __restrict qi, const double* __restrict W,
                                     const double* __restrict Wd, const double* __restrict pr,
@@ -83,7 +112,7 @@ RLG_SIM_CLONES std::int64_t readout(int n, const ReadoutParams& params, const do
   const ReadoutParams p = params;
   std::int64_t clipped = 0;
   for (int s = 0; s < n; ++s) {
-    const int j = s * p.stride;
+    const int j = Stride > 0 ? s * Stride : s * p.stride;
     // z = p / r
     const double nr = 1.0 / (rr[j] * rr[j] + ri[j] * ri[j]);
     const double zr = (pr[j] * rr[j] + pi[j] * ri[j]) * nr;
@@ -108,13 +137,18 @@ RLG_SIM_CLONES std::int64_t readout(int n, const ReadoutParams& params, const do
     const double w13r = w1sr * w1r - w1si * w1i, w13i = w1sr * w1i + w1si * w1r;
     const double k1 = omd * p.T1 * p.T1;
     const double u1r = w1r - k1 * w13i, u1i = w1i + k1 * w13r;
-    const double a2 = om * p.T2;
-    const double den2 = 1.0 / (1.0 + a2 * a2);
-    const double w2r = den2, w2i = -a2 * den2;
-    const double w2sr = w2r * w2r - w2i * w2i, w2si = 2.0 * w2r * w2i;
-    const double w23r = w2sr * w2r - w2si * w2i, w23i = w2sr * w2i + w2si * w2r;
-    const double k2 = omd * p.T2 * p.T2;
-    const double u2r = w2r - k2 * w23i, u2i = w2i + k2 * w23r;
+    double u2r = u1r;
+    double u2i = u1i;
+    if constexpr (!SameT) {
+      const double a2 = om * p.T2;
+      const double den2 = 1.0 / (1.0 + a2 * a2);
+      const double w2r = den2, w2i = -a2 * den2;
+      const double w2sr = w2r * w2r - w2i * w2i, w2si = 2.0 * w2r * w2i;
+      const double w23r = w2sr * w2r - w2si * w2i, w23i = w2sr * w2i + w2si * w2r;
+      const double k2 = omd * p.T2 * p.T2;
+      u2r = w2r - k2 * w23i;
+      u2i = w2i + k2 * w23r;
+    }
     const double y1 = h1r * u1i + h1i * u1r;  // Im(h1 u1) = sin(psi_H1), filtered
     const double y2 = h2r * u2r - h2i * u2i;  // Re(h2 u2) = sin(psi_H2), filtered
     const double v1 = p.o1 + p.a1 * y1 + noise1[s];
@@ -131,6 +165,24 @@ RLG_SIM_CLONES std::int64_t readout(int n, const ReadoutParams& params, const do
     out[2 * s + 1] = static_cast<std::int16_t>(static_cast<int>(c2));
   }
   return clipped;
+}
+
+RLG_SIM_CLONES std::int64_t readout(int n, const ReadoutParams& params, const double* __restrict er,
+                                    const double* __restrict ei, const double* __restrict qr,
+                                    const double* __restrict qi, const double* __restrict W,
+                                    const double* __restrict Wd, const double* __restrict pr,
+                                    const double* __restrict pi, const double* __restrict rr,
+                                    const double* __restrict ri, const double* __restrict noise1,
+                                    const double* __restrict noise2, std::int16_t* __restrict out) {
+  // Specialised for the common cases: one grid point per sample, equal bandwidths.
+  const bool same = params.T1 == params.T2;
+  if (params.stride == 1 && same) {
+    return readout_impl<1, true>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
+  }
+  if (params.stride == 1) {
+    return readout_impl<1, false>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
+  }
+  return readout_impl<0, false>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
 }
 
 }  // namespace rlg::sim::kernels

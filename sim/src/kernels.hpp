@@ -52,6 +52,17 @@ void magnus(int n, double h, const double* __restrict qr, const double* __restri
             const double* __restrict W, double* __restrict ur, double* __restrict ui,
             double* __restrict vr, double* __restrict vi);
 
+/// Products of consecutive propagators, U2_k = U_{2k+1} U_{2k}, k in [0, n_pairs).
+/// Each U is [[u, v], [conj(v), conj(u)]] (SU(1,1)); so is the product.
+void pair_products(int n_pairs, const double* __restrict ur, const double* __restrict ui,
+                   const double* __restrict vr, const double* __restrict vi, double* __restrict u2r,
+                   double* __restrict u2i, double* __restrict v2r, double* __restrict v2i);
+
+/// The odd grid points from the even ones: state_{2k+1} = U_{2k} state_{2k}.
+void odd_points(int n_pairs, const double* __restrict ur, const double* __restrict ui,
+                const double* __restrict vr, const double* __restrict vi, double* __restrict pr,
+                double* __restrict pi, double* __restrict rr, double* __restrict ri);
+
 struct ReadoutParams {
   double rho_re, rho_im;    // e^{i(phi_L0 + beta)}
   double quad_re, quad_im;  // e^{i eps}

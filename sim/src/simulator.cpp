@@ -18,7 +18,7 @@
 // s^2 = -det(Omega) ~ (W_L h)^2 < 1e-7, so short series are exact to 1e-18.
 //
 // Intrinsic white rate noise enters as an exact rotation of z by a Gaussian
-// increment after each grid interval (additive noise: Euler-Maruyama is exact
+// increment after each pair of grid intervals (additive noise: Euler-Maruyama is exact
 // for it).
 //
 // The grid has `substeps` points per ADC sample; the readout is evaluated at
@@ -120,6 +120,7 @@ struct Simulator::Impl {
   std::vector<double> qr, qi;  // q = W_L e^{i(Theta + phi_L)}
   std::vector<double> pr, pi, rr, ri;  // linear state (p, r)
   std::vector<double> ur, ui, vr, vi;  // propagators per interval
+  std::vector<double> u2r, u2i, v2r, v2i;  // propagators per pair of intervals
   std::vector<double> noise1, noise2;  // ADC input noise of the chunk's samples, V
   std::int64_t k_base = 0;             // dither half-cycle index offset of the chunk
   double y0 = 0.0;                     // 2u - k_base at the chunk start
@@ -144,7 +145,7 @@ struct Simulator::Impl {
   Xoshiro256pp rng_adc;
   Xoshiro256pp rng_intrinsic;
   NormalZiggurat normal;
-  double sigma_intrinsic;  // rad of beat phase per grid interval
+  double sigma_pair;  // intrinsic noise, rad of beat phase per pair of grid intervals
 
   // Truth bookkeeping.
   TruthSink* sink = nullptr;
@@ -175,6 +176,7 @@ struct Simulator::Impl {
     const auto n = static_cast<std::size_t>(G + 1);
     for (auto* v : {&theta, &dangle, &W, &Wd, &er, &ei, &qr, &qi, &pr, &pi, &rr, &ri}) v->resize(n);
     for (auto* v : {&ur, &ui, &vr, &vi}) v->resize(n - 1);
+    for (auto* v : {&u2r, &u2i, &v2r, &v2i}) v->resize(n / 2);
     noise1.resize(kSamplesPerChunk);
     noise2.resize(kSamplesPerChunk);
     events.reserve(64);
@@ -190,7 +192,7 @@ struct Simulator::Impl {
     adc_scale = std::ldexp(1.0, s.adc_bits - 1) / s.adc_full_scale_v;
     code_max = (1 << (s.adc_bits - 1)) - 1;
     code_min = -(1 << (s.adc_bits - 1));
-    sigma_intrinsic = d.intrinsic_beat_rad_per_rt_s * std::sqrt(dt);
+    sigma_pair = d.intrinsic_beat_rad_per_rt_s * std::sqrt(2.0 * dt);
 
     if (s.initial_phase_deg) {
       psi_initial = *s.initial_phase_deg * kRadPerDeg;
@@ -301,30 +303,41 @@ struct Simulator::Impl {
   }
 
   void integrate_grid() {
+    // Propagators of every interval (vectorised), then products of pairs, so
+    // the one sequential recurrence takes a step of two grid intervals; the
+    // odd points follow from the even ones (vectorised again).
     kernels::magnus(G, dt, qr.data(), qi.data(), W.data(), ur.data(), ui.data(), vr.data(), vi.data());
+    const int pairs = G / 2;
+    kernels::pair_products(pairs, ur.data(), ui.data(), vr.data(), vi.data(), u2r.data(), u2i.data(), v2r.data(),
+                           v2i.data());
     Cplx p = z_ref;
     Cplx r{1.0, 0.0};
     pr[0] = p.re;
     pi[0] = p.im;
     rr[0] = r.re;
     ri[0] = r.im;
-    const bool noisy = sigma_intrinsic > 0.0;
-    for (int j = 0; j < G; ++j) {
-      const auto a = static_cast<std::size_t>(j);
-      const Cplx u{ur[a], ui[a]};
-      const Cplx v{vr[a], vi[a]};
-      const Cplx pn = {u.re * p.re - u.im * p.im + v.re * r.re - v.im * r.im,
-                       u.re * p.im + u.im * p.re + v.re * r.im + v.im * r.re};
-      const Cplx rn = {v.re * p.re + v.im * p.im + u.re * r.re + u.im * r.im,
-                       v.re * p.im - v.im * p.re + u.re * r.im - u.im * r.re};
+    const bool noisy = sigma_pair > 0.0;
+    for (int k = 0; k < pairs; ++k) {
+      const auto a = static_cast<std::size_t>(k);
+      const Cplx u{u2r[a], u2i[a]};
+      const Cplx v{v2r[a], v2i[a]};
+      const Cplx pn = {(u.re * p.re - u.im * p.im) + (v.re * r.re - v.im * r.im),
+                       (u.re * p.im + u.im * p.re) + (v.re * r.im + v.im * r.re)};
+      const Cplx rn = {(v.re * p.re + v.im * p.im) + (u.re * r.re + u.im * r.im),
+                       (v.re * p.im - v.im * p.re) + (u.re * r.im - u.im * r.re)};
       p = pn;
       r = rn;
-      if (noisy) p = mul(p, small_rotation(sigma_intrinsic * normal(rng_intrinsic)));
-      pr[a + 1] = p.re;
-      pi[a + 1] = p.im;
-      rr[a + 1] = r.re;
-      ri[a + 1] = r.im;
+      // White rate noise: an exact rotation of z by the increment of the
+      // two intervals (variance 2 sigma^2 per pair).
+      if (noisy) p = mul(p, small_rotation(sigma_pair * normal(rng_intrinsic)));
+      const auto e = 2 * a + 2;
+      pr[e] = p.re;
+      pi[e] = p.im;
+      rr[e] = r.re;
+      ri[e] = r.im;
     }
+    kernels::odd_points(pairs, ur.data(), ui.data(), vr.data(), vi.data(), pr.data(), pi.data(), rr.data(),
+                        ri.data());
   }
 
   Cplx z_at(std::size_t j) const {
@@ -437,9 +450,21 @@ struct Simulator::Impl {
     const std::int64_t s0 = g0 / m;  // sample index at chunk start
     // Events in grid order; within one interval (j-1, j]: crossing, rate peak, period end.
     events.clear();
-    for (int jj = 1; jj <= G; ++jj) {
-      const auto j = static_cast<std::size_t>(jj);
-      if ((W[j - 1] < 0.0) != (W[j] < 0.0)) events.push_back({jj, 0});
+    // Sign changes of W: count per block (a loop that vectorises), scan only
+    // the blocks that have one.
+    constexpr int kScan = 256;
+    for (int b = 1; b <= G; b += kScan) {
+      const int e = std::min(G + 1, b + kScan);
+      int changes = 0;
+      for (int jj = b; jj < e; ++jj) {
+        changes += static_cast<int>(W[static_cast<std::size_t>(jj - 1)] < 0.0) ^
+                   static_cast<int>(W[static_cast<std::size_t>(jj)] < 0.0);
+      }
+      if (changes == 0) continue;
+      for (int jj = b; jj < e; ++jj) {
+        const auto j = static_cast<std::size_t>(jj);
+        if ((W[j - 1] < 0.0) != (W[j] < 0.0)) events.push_back({jj, 0});
+      }
     }
     // Rate peaks: y crosses an integer n (x changes sign from - to +).
     const double y_first = y0 + dy * 0.0;

@@ -49,10 +49,25 @@ class Xoshiro256pp {
 /// multiply and one compare.
 class NormalZiggurat {
  public:
-  double operator()(Xoshiro256pp& g);
+  NormalZiggurat();
+  double operator()(Xoshiro256pp& g) {
+    const std::uint64_t u = g();
+    const std::uint64_t layer = u & 0xFFU;
+    // 53-bit signed uniform in [-1, 1) from the bits above the layer index.
+    const double v = static_cast<double>(static_cast<std::int64_t>(u) >> 11) * 0x1.0p-52;
+    const double x = v * x_[layer];
+    const double ax = x < 0 ? -x : x;
+    if (ax < x_[layer + 1]) return x;
+    return slow_path(g, layer, x);
+  }
 
  private:
+  static constexpr int kLayers = 256;
   double slow_path(Xoshiro256pp& g, std::uint64_t layer, double x);
+  // x_[i]: right edge of layer i (x_[0] is the base layer's equivalent width,
+  // x_[1] the start of the tail, x_[256] = 0); f_[i] = exp(-x_[i]^2 / 2).
+  std::array<double, kLayers + 1> x_{};
+  std::array<double, kLayers + 1> f_{};
 };
 
 }  // namespace rlg::sim
