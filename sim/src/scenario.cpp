@@ -311,6 +311,14 @@ Scenario parse_scenario(const json& doc, const std::filesystem::path& base_dir) 
         "{:.0f} Hz or lower the dither",
         s.sample_rate_hz, d.max_beat_hz, nyquist_hz, d.max_beat_hz / 0.4));
   }
+  const double wl_dt = d.lockin_beat_rad_per_s * (1.0 + std::fabs(s.lockin_drift_percent) / 100.0) /
+                       (s.sample_rate_hz * s.integrator_substeps);
+  if (wl_dt > 0.02) {
+    throw ScenarioError(fmt::format(
+        "integrator.substeps: {} grid points per sample leave {:.3f} rad of lock-in phase per grid step (at most "
+        "0.02 allowed); raise integrator.substeps to at least {:.0f} or the sample rate",
+        s.integrator_substeps, wl_dt, std::ceil(s.integrator_substeps * wl_dt / 0.02)));
+  }
   const double per = s.truth_period_s * s.sample_rate_hz;
   if (std::fabs(per - std::round(per)) > 1e-6 * per) {
     throw ScenarioError(fmt::format("truth.period_s: {} s is not a whole number of samples at {} Hz",
@@ -328,7 +336,7 @@ Scenario parse_scenario_text(std::string_view text, std::string_view source_name
   json doc;
   try {
     doc = json::parse(text.begin(), text.end(), nullptr, true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw ScenarioError(fmt::format("{}: not valid JSON: {}", source_name, e.what()));
   }
   try {
@@ -367,7 +375,7 @@ json scenario_document(const std::string& name_or_path, std::filesystem::path* b
   }
   try {
     return json::parse(text, nullptr, true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw ScenarioError(fmt::format("{}: not valid JSON: {}", source, e.what()));
   }
 }
@@ -394,6 +402,8 @@ void apply_override(json& doc, const std::string& assignment) {
     value = json::parse(value_text);
   } catch (const json::parse_error&) {
     value = value_text;  // a bare word is a string: model=rate_envelope
+  } catch (const json::out_of_range&) {
+    throw ScenarioError(fmt::format("{}: value {} is not finite (number overflow)", path, value_text));
   }
   json* node = &doc;
   std::size_t start = 0;
@@ -508,8 +518,9 @@ Derived derive(const Scenario& s) {
   d.intrinsic_beat_rad_per_rt_s = kTwoPi * K * arw_deg_rt_h_to_rad_rt_s(s.intrinsic_arw_deg_per_rt_h);
   // Amplitudes are clamped to 1 +- 4 sigma of noise injection (simulator.cpp).
   // The angle-envelope model adds the envelope's own derivative: |dA/dphi| is
-  // at most the step between two amplitudes (8 sigma), so |rate| <= w (A + dA).
-  const double amp_max = 1.0 + 12.0 * s.noise_injection_percent / 100.0;
+  // at most 15/(4 pi) = 1.2 times the step between two amplitudes (8 sigma),
+  // so |rate| <= w (A + 1.2 dA).
+  const double amp_max = 1.0 + 14.0 * s.noise_injection_percent / 100.0;
   d.max_beat_hz = d.dither_peak_beat_hz * amp_max + K * d.max_input_rate_rad_per_s +
                   d.lockin_beat_rad_per_s * (1.0 + std::fabs(s.lockin_drift_percent) / 100.0) / kTwoPi;
   return d;

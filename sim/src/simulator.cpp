@@ -130,6 +130,8 @@ struct Simulator::Impl {
     int kind;  // 0 crossing, 1 rate peak, 2 period end
   };
   std::vector<Event> events;
+  std::vector<double> cp_delta;  // unwrapped d at every kCheck-th grid point
+  std::vector<Cplx> cp_z;        // e^{i d} there
   long double turns_in = 0.0L;         // input phase turns removed in this chunk
 
   // Output buffer of one chunk.
@@ -344,11 +346,31 @@ struct Simulator::Impl {
     const double n = rr[j] * rr[j] + ri[j] * ri[j];
     return {(pr[j] * rr[j] + pi[j] * ri[j]) / n, (pi[j] * rr[j] - pr[j] * ri[j]) / n};
   }
-  /// Unwrapped d at grid point j (|change within a chunk| << pi).
+  /// Unwrap d along the chunk: checkpoints every kCheck grid points, between
+  /// which d moves by less than kCheck * W_L dt <= 0.64 rad (the scenario
+  /// check bounds W_L dt by 0.02), so each step is unambiguous.
+  static constexpr int kCheck = 32;
+  void unwrap_checkpoints() {
+    const int n = G / kCheck;
+    cp_delta.resize(static_cast<std::size_t>(n + 1));
+    cp_z.resize(static_cast<std::size_t>(n + 1));
+    cp_delta[0] = delta_ref;
+    cp_z[0] = z_ref;
+    for (int c = 1; c <= n; ++c) {
+      const auto uc = static_cast<std::size_t>(c);
+      Cplx z = z_at(uc * kCheck);
+      const double nz = std::sqrt(z.re * z.re + z.im * z.im);
+      z = {z.re / nz, z.im / nz};
+      const Cplx w = mul(z, conj(cp_z[uc - 1]));
+      cp_delta[uc] = cp_delta[uc - 1] + std::atan2(w.im, w.re);
+      cp_z[uc] = z;
+    }
+  }
+  /// Unwrapped d at grid point j of this chunk.
   double delta_at(std::size_t j) const {
-    const Cplx z = z_at(j);
-    const Cplx w = mul(z, conj(z_ref));
-    return delta_ref + std::atan2(w.im, w.re);
+    const std::size_t c = j / kCheck;
+    const Cplx w = mul(z_at(j), conj(cp_z[c]));
+    return cp_delta[c] + std::atan2(w.im, w.re);
   }
 
   void emit_crossing(CrossingTruth c) {
@@ -525,19 +547,15 @@ struct Simulator::Impl {
   void make_chunk() {
     evaluate_grid();
     integrate_grid();
+    unwrap_checkpoints();
     // A run that starts exactly on a rate peak counts it, so the first
     // crossing's error is known.
     if (g0 == 0 && y0 == 0.0) on_rate_peak(0);
     scan_events();
     readout();
     // Advance: the state at grid G becomes the next reference, renormalised.
-    const auto last = static_cast<std::size_t>(G);
-    Cplx z = z_at(last);
-    const double nz = std::sqrt(z.re * z.re + z.im * z.im);
-    z = {z.re / nz, z.im / nz};
-    const Cplx w = mul(z, conj(z_ref));
-    delta_ref += std::atan2(w.im, w.re);
-    z_ref = z;
+    delta_ref = cp_delta.back();
+    z_ref = cp_z.back();
     g0 += G;
     out_pos = 0;
     out_len = static_cast<std::size_t>(kSamplesPerChunk);

@@ -42,9 +42,17 @@ inline DitherState dither_shape(NoiseInjectionModel model, double w, double a_pr
   double d1 = 0.0;  // d theta_d / d phi
   double d2 = 0.0;  // d2 theta_d / d phi2
   if (model == NoiseInjectionModel::AngleEnvelope) {
-    const double A = inside ? am + 0.5 * da * s2 : a_out;
-    const double Ax = inside ? da * c2 : 0.0;
-    const double Axx = inside ? -2.0 * da * s2 : 0.0;
+    // Quintic step g(v) = (15 v - 10 v^3 + 3 v^5)/8, v = x/(pi/4): g' and g''
+    // vanish at the window edges, so rate and acceleration are continuous.
+    constexpr double kInvW = 1.27323954473516268615;  // 1/(pi/4)
+    const double v = x * kInvW;
+    const double v2 = v * v;
+    const double g = v * (15.0 + v2 * (-10.0 + 3.0 * v2)) * 0.125;
+    const double g1 = 15.0 * (1.0 - v2) * (1.0 - v2) * 0.125 * kInvW;
+    const double g2 = -7.5 * v * (1.0 - v2) * kInvW * kInvW;
+    const double A = inside ? am + 0.5 * da * g : a_out;
+    const double Ax = inside ? 0.5 * da * g1 : 0.0;
+    const double Axx = inside ? 0.5 * da * g2 : 0.0;
     d0 = A * sphi;
     d1 = Ax * sphi + A * cphi;
     d2 = Axx * sphi + 2.0 * Ax * cphi - A * sphi;
@@ -68,13 +76,14 @@ inline DitherState dither_shape(NoiseInjectionModel model, double w, double a_pr
 /// and has its own amplitude a_k = a0 (1 + sigma n_k), n_k standard normal
 /// clipped to +-4. Between the amplitudes of two half cycles the envelope
 /// moves smoothly inside a window |phi - k pi| < pi/4 around each rate peak,
-/// far from the crossings, with the profile 1/2 + 1/2 sin(2 x), x = phi - k pi
-/// (C1: the rate stays continuous).
+/// far from the crossings (x = phi - k pi). Rate and acceleration stay
+/// continuous in both models.
 ///
-/// - AngleEnvelope: theta_d = A(phi) sin(phi); A moves from a_{k-1} to a_k.
-///   The angle is exactly zero at the rate peaks.
+/// - AngleEnvelope: theta_d = A(phi) sin(phi); A moves from a_{k-1} to a_k
+///   along a quintic step (C2). The angle is exactly zero at the rate peaks.
 /// - RateEnvelope: d theta_d/d phi = B(phi) cos(phi); B moves from b_{k-1} to
-///   b_k and the angle is its closed-form integral. The transition is
+///   b_k along 1/2 + 1/2 sin(2x) (C1, so the acceleration is continuous) and
+///   the angle is its closed-form integral. The transition is
 ///   antisymmetric about the peak, so the angle stays bounded (it equals
 ///   +-b at each turnaround) but is not zero at the rate peaks.
 class DitherModel {

@@ -1,0 +1,253 @@
+// The physics of the simulator against theory and against an independent
+// integration.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "rlg/sim/scenario.hpp"
+#include "rlg/sim/simulator.hpp"
+#include "rlg/sim/units.hpp"
+#include "rlg/sim/validation.hpp"
+
+using namespace rlg::sim;
+
+namespace {
+
+Scenario paper(double duration_s) {
+  Scenario s = load_scenario("paper");
+  s.duration_s = duration_s;
+  return s;
+}
+
+/// Run a whole scenario; return its truth.
+TruthCollector run(const Scenario& s, std::vector<double>* phase = nullptr, std::vector<std::int16_t>* codes = nullptr) {
+  Simulator sim(s);
+  TruthCollector truth;
+  sim.set_truth_sink(&truth);
+  const auto n = static_cast<std::size_t>(sim.total_samples());
+  std::vector<std::int16_t> local;
+  std::vector<std::int16_t>& buf = codes ? *codes : local;
+  buf.assign(2 * n, 0);
+  if (phase) {
+    phase->assign(n, 0.0);
+    sim.set_phase_probe(*phase);
+  }
+  sim.generate(buf);
+  return truth;
+}
+
+/// Static input (no dither): psi' = W + W_L cos(psi). Mean beat rate from the
+/// time between the first and last full turn of psi.
+double mean_beat_rad_per_s(double w_over_wl) {
+  Scenario s = paper(4.0);
+  s.dither_peak_beat_hz = 0.0;
+  s.noise_injection_percent = 0.0;
+  s.sample_rate_hz = 100e3;
+  s.input_kind = InputKind::Constant;
+  const double wl = derive(s).lockin_beat_rad_per_s;
+  const double K = derive(s).scale_factor_fringes_per_rad;
+  s.constant_rate_deg_per_h = rad_per_s_to_deg_per_h(w_over_wl * wl / (kTwoPi * K));
+  std::vector<double> psi;
+  run(s, &psi);
+  // Skip the first 0.5 s (a locked gyro settles), then time whole turns.
+  const std::size_t start = 50000;
+  const double p0 = psi[start];
+  std::size_t first = 0, last = 0;
+  double turns_first = 0, turns_last = 0;
+  for (std::size_t i = start + 1; i < psi.size(); ++i) {
+    // Turn boundaries half a turn away from the start, so a locked phase never flickers across one.
+    const double a = std::floor((psi[i - 1] - p0) / kTwoPi + 0.5);
+    const double b = std::floor((psi[i] - p0) / kTwoPi + 0.5);
+    if (a != b) {
+      if (first == 0) {
+        first = i;
+        turns_first = b;
+      }
+      last = i;
+      turns_last = b;
+    }
+  }
+  if (first == 0 || last == first) return (psi.back() - p0) / ((psi.size() - 1 - start) / s.sample_rate_hz);
+  return (turns_last - turns_first) * kTwoPi / ((last - first) / s.sample_rate_hz);
+}
+
+}  // namespace
+
+TEST(BeatPhysics, MeanBeatFollowsAdlersLawAboveLockIn) {
+  const double wl = derive(paper(1)).lockin_beat_rad_per_s;
+  for (double ratio : {1.2, 2.0, 5.0}) {
+    const double expected = wl * std::sqrt(ratio * ratio - 1.0);
+    const double measured = mean_beat_rad_per_s(ratio);
+    EXPECT_NEAR(measured / expected, 1.0, 0.005) << "W/W_L = " << ratio;
+  }
+}
+
+TEST(BeatPhysics, GyroLocksInsideTheZone) {
+  const double wl = derive(paper(1)).lockin_beat_rad_per_s;
+  for (double ratio : {0.3, 0.9}) {
+    EXPECT_LT(std::fabs(mean_beat_rad_per_s(ratio)), 1e-3 * wl) << "W/W_L = " << ratio;
+  }
+}
+
+TEST(BeatPhysics, MatchesAnIndependentRk4IntegrationOfTheBeatEquation) {
+  // 20 ms of the paper gyro (14 crossings) integrated the plain way: RK4 on
+  // psi' = W(t) + W_L cos(psi + phi_L) with a step 40x finer than the ADC.
+  Scenario s = paper(0.02);
+  s.lockin_phase_deg = 40.0;
+  std::vector<double> psi;
+  Simulator sim(s);
+  TruthCollector truth;
+  sim.set_truth_sink(&truth);
+  const auto n = static_cast<std::size_t>(sim.total_samples());
+  std::vector<std::int16_t> codes(2 * n);
+  psi.resize(n);
+  sim.set_phase_probe(psi);
+  sim.generate(codes);
+
+  Simulator ref_model(s);  // its closed-form W(t) only
+  const double wl = ref_model.lockin_rad_per_s(0.0);
+  const double pl = ref_model.lockin_phase_rad(0.0);
+  const int sub = 40;
+  const double h = 1.0 / (s.sample_rate_hz * sub);
+  double y = ref_model.initial_phase_rad();
+  double worst = 0;
+  for (std::size_t i = 1; i < n; ++i) {
+    for (int k = 0; k < sub; ++k) {
+      const double t = ((i - 1) * sub + k) * h;
+      auto f = [&](double tt, double yy) { return ref_model.unperturbed_beat_rate(tt) + wl * std::cos(yy + pl); };
+      const double k1 = f(t, y);
+      const double k2 = f(t + h / 2, y + h / 2 * k1);
+      const double k3 = f(t + h / 2, y + h / 2 * k2);
+      const double k4 = f(t + h, y + h * k3);
+      y += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    worst = std::max(worst, std::fabs((y - ref_model.initial_phase_rad()) - psi[i]));
+  }
+  // The crossings moved psi by ~0.3 rad in all; the two integrations agree far below that.
+  EXPECT_LT(worst, 1e-7) << "rad";
+  EXPECT_GE(truth.crossings.size(), 13u);
+}
+
+TEST(BeatPhysics, HalvingTheStepChangesPerSecondCountsByLessThan1e6Fringe) {
+  Scenario a = paper(10.0);
+  Scenario b = a;
+  b.integrator_substeps = 2;
+  const TruthCollector ta = run(a);
+  const TruthCollector tb = run(b);
+  ASSERT_EQ(ta.periods.size(), 10u);
+  ASSERT_EQ(tb.periods.size(), 10u);
+  double worst = 0;
+  for (std::size_t i = 0; i < ta.periods.size(); ++i) {
+    worst = std::max(worst, std::fabs(ta.periods[i].raw_fringes - tb.periods[i].raw_fringes));
+  }
+  EXPECT_LT(worst, 1e-6);
+  RecordProperty("max_change_fringe", std::to_string(worst));
+}
+
+class StationaryPhase : public ::testing::TestWithParam<std::tuple<NoiseInjectionModel, double>> {};
+
+TEST_P(StationaryPhase, PerCrossingErrorAgreesWithEq3) {
+  Scenario s = paper(8.0);  // 5,744 crossings
+  s.noise_model = std::get<0>(GetParam());
+  s.lockin_phase_deg = std::get<1>(GetParam());
+  Simulator sim(s);
+  TruthCollector truth;
+  sim.set_truth_sink(&truth);
+  std::vector<std::int16_t> buf(2 * 100000);
+  for (std::int64_t done = 0; done < sim.total_samples(); done += 100000) sim.generate(buf);
+  const ValidationReport r = validate(sim, truth);
+  EXPECT_GE(r.crossings_compared, 5000);
+  EXPECT_GE(r.sp_correlation, 0.999);
+  EXPECT_NEAR(r.sp_slope, 1.0, 0.01);
+  // The sign convention has teeth: the other sign of pi/4 does not fit.
+  double sxy = 0, sxx = 0, syy = 0;
+  for (const auto& c : truth.crossings) {
+    if (!std::isfinite(c.error_rad)) continue;
+    CrossingTruth flipped = c;
+    flipped.direction = -c.direction;
+    const double p = stationary_phase_error_rad(flipped);
+    sxy += p * c.error_rad;
+    sxx += p * p;
+    syy += c.error_rad * c.error_rad;
+  }
+  EXPECT_LT(std::fabs(sxy / std::sqrt(sxx * syy)), 0.1);
+}
+
+INSTANTIATE_TEST_SUITE_P(ModelsAndCouplingPhases, StationaryPhase,
+                         ::testing::Combine(::testing::Values(NoiseInjectionModel::AngleEnvelope,
+                                                              NoiseInjectionModel::RateEnvelope),
+                                            ::testing::Values(0.0, 40.0)));
+
+TEST(BeatPhysics, SampledBeatIsNotAliasedAt2MHz) {
+  // Recover the phase from the two ADC channels sample by sample: it follows
+  // the true beat phase without a single 2 pi slip only if no sample
+  // advances the beat by pi or more.
+  Scenario s = paper(0.2);
+  std::vector<double> psi;
+  std::vector<std::int16_t> codes;
+  run(s, &psi, &codes);
+  const double scale = std::ldexp(1.0, s.adc_bits - 1) / s.adc_full_scale_v;
+  const double eps = s.quadrature_error_deg * kRadPerDeg;
+  double unwrapped = 0, prev = 0, max_step = 0, offset = 0, max_dev = 0;
+  for (std::size_t i = 0; i < psi.size(); ++i) {
+    const double y1 = (codes[2 * i] / scale - s.ch1.offset_v) / s.ch1.amplitude_v;      // sin(psi_H1)
+    const double y2 = (codes[2 * i + 1] / scale - s.ch2.offset_v) / s.ch2.amplitude_v;  // cos(psi_H1 + eps)
+    const double ph = std::atan2(y1, (y2 + y1 * std::sin(eps)) / std::cos(eps));
+    if (i == 0) {
+      unwrapped = ph;
+      offset = ph - psi[0];
+    } else {
+      const double step = std::remainder(ph - prev, kTwoPi);
+      max_step = std::max(max_step, std::fabs(step));
+      unwrapped += step;
+    }
+    prev = ph;
+    // Deviation: photodiode lag (< 0.1 rad at 150 kHz and 2 MHz bandwidth) and noise.
+    max_dev = std::max(max_dev, std::fabs(unwrapped - psi[i] - offset));
+  }
+  EXPECT_LT(max_step, 0.6);  // 150 kHz peak beat at 2 MHz: ~0.5 rad per sample at most
+  EXPECT_LT(max_dev, 0.2);   // no slip over 0.2 s (about 19,000 fringes)
+  double travelled = 0;
+  for (std::size_t i = 1; i < psi.size(); ++i) travelled += std::fabs(psi[i] - psi[i - 1]);
+  EXPECT_GT(travelled / kTwoPi, 15000.0);  // the test did see the dither beat
+}
+
+TEST(BeatPhysics, SameSeedSameBytesWhateverTheBlockSizes) {
+  Scenario s = paper(0.05);
+  auto make = [&](std::size_t block, std::uint64_t seed) {
+    Scenario t = s;
+    t.seed = seed;
+    Simulator sim(t);
+    std::vector<std::int16_t> all;
+    std::vector<std::int16_t> buf(2 * block);
+    for (std::int64_t done = 0; done < sim.total_samples(); done += static_cast<std::int64_t>(block)) {
+      sim.generate(buf);
+      all.insert(all.end(), buf.begin(), buf.end());
+    }
+    all.resize(static_cast<std::size_t>(2 * sim.total_samples()));
+    return all;
+  };
+  const auto a = make(4096, 1);
+  EXPECT_EQ(a, make(1, 1));
+  EXPECT_EQ(a, make(777, 1));
+  EXPECT_EQ(a, make(100000, 1));
+  EXPECT_NE(a, make(4096, 2));
+}
+
+TEST(BeatPhysics, IntrinsicWhiteRateNoiseGivesItsAngleRandomWalk) {
+  // No lock-in: the only random walk left is the intrinsic one.
+  Scenario s = load_scenario("paper-noisy");
+  s.duration_s = 400;
+  s.lockin_deg_per_h = 0;
+  s.sample_rate_hz = 500e3;
+  s.dither_peak_beat_hz = 100e3;
+  s.ch1.noise_v_rms = s.ch2.noise_v_rms = 0;
+  Simulator sim(s);
+  TruthCollector truth;
+  sim.set_truth_sink(&truth);
+  std::vector<std::int16_t> buf(2 * 500000);
+  for (int i = 0; i < 400; ++i) sim.generate(buf);
+  const ValidationReport r = validate(sim, truth);
+  EXPECT_NEAR(r.arw_deg_rt_h / 3.0e-4, 1.0, 0.12) << r.arw_deg_rt_h;
+}
