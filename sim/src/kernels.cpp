@@ -101,6 +101,20 @@ RLG_SIM_CLONES void odd_points(int n_pairs, const double* __restrict ur, const d
   }
 }
 
+/// First-order low-pass (time constant T) on a sinusoid of slowly varying
+/// frequency w = psi': response u e^{i psi}, u = 1/(1 + i w T) + i w' T^2/(1 + i w T)^3
+/// (error O((w' T^2)^2)). T = 0 gives u = 1 exactly.
+[[gnu::always_inline]] inline void lowpass_response(double om, double omd, double T, double& ur, double& ui) {
+  const double a = om * T;
+  const double den = 1.0 / (1.0 + a * a);
+  const double wr = den, wi = -a * den;
+  const double w2r = wr * wr - wi * wi, w2i = 2.0 * wr * wi;
+  const double w3r = w2r * wr - w2i * wi, w3i = w2r * wi + w2i * wr;
+  const double k = omd * T * T;
+  ur = wr - k * w3i;
+  ui = wi + k * w3r;
+}
+
 template <int Stride, bool SameT>
 [[gnu::always_inline]] inline std::int64_t readout_impl(int n, const ReadoutParams& params, const double* __restrict er,
                                     const double* __restrict ei, const double* __restrict qr,
@@ -127,28 +141,12 @@ template <int Stride, bool SameT>
     const double h1i = er_ * p.rho_im + ei_ * p.rho_re;
     const double h2r = h1r * p.quad_re - h1i * p.quad_im;
     const double h2i = h1r * p.quad_im + h1i * p.quad_re;
-    // First-order low-pass on a sinusoid of slowly varying frequency:
-    // response u e^{i psi}, u = 1/(1 + i w T) + i w' T^2 / (1 + i w T)^3.
-    // T = 0 gives u = 1 exactly.
-    const double a1 = om * p.T1;
-    const double den1 = 1.0 / (1.0 + a1 * a1);
-    const double w1r = den1, w1i = -a1 * den1;
-    const double w1sr = w1r * w1r - w1i * w1i, w1si = 2.0 * w1r * w1i;
-    const double w13r = w1sr * w1r - w1si * w1i, w13i = w1sr * w1i + w1si * w1r;
-    const double k1 = omd * p.T1 * p.T1;
-    const double u1r = w1r - k1 * w13i, u1i = w1i + k1 * w13r;
+    double u1r = 0.0;
+    double u1i = 0.0;
+    lowpass_response(om, omd, p.T1, u1r, u1i);
     double u2r = u1r;
     double u2i = u1i;
-    if constexpr (!SameT) {
-      const double a2 = om * p.T2;
-      const double den2 = 1.0 / (1.0 + a2 * a2);
-      const double w2r = den2, w2i = -a2 * den2;
-      const double w2sr = w2r * w2r - w2i * w2i, w2si = 2.0 * w2r * w2i;
-      const double w23r = w2sr * w2r - w2si * w2i, w23i = w2sr * w2i + w2si * w2r;
-      const double k2 = omd * p.T2 * p.T2;
-      u2r = w2r - k2 * w23i;
-      u2i = w2i + k2 * w23r;
-    }
+    if constexpr (!SameT) lowpass_response(om, omd, p.T2, u2r, u2i);
     const double y1 = h1r * u1i + h1i * u1r;  // Im(h1 u1) = sin(psi_H1), filtered
     const double y2 = h2r * u2r - h2i * u2i;  // Re(h2 u2) = sin(psi_H2), filtered
     const double v1 = p.o1 + p.a1 * y1 + noise1[s];

@@ -9,6 +9,7 @@
 #include "rlg/sim/simulator.hpp"
 #include "rlg/sim/units.hpp"
 #include "rlg/sim/validation.hpp"
+#include "sim_test_util.hpp"
 
 using namespace rlg::sim;
 
@@ -154,8 +155,8 @@ TEST_P(StationaryPhase, PerCrossingErrorAgreesWithEq3) {
   Simulator sim(s);
   TruthCollector truth;
   sim.set_truth_sink(&truth);
-  std::vector<std::int16_t> buf(2 * 100000);
-  for (std::int64_t done = 0; done < sim.total_samples(); done += 100000) sim.generate(buf);
+  std::vector<std::int16_t> buf(2 * sim.total_samples());
+  sim.generate(buf);
   const ValidationReport r = validate(sim, truth);
   EXPECT_GE(r.crossings_compared, 5000);
   EXPECT_GE(r.sp_correlation, 0.999);
@@ -243,11 +244,6 @@ TEST(BeatPhysics, IntrinsicWhiteRateNoiseGivesItsAngleRandomWalk) {
   s.sample_rate_hz = 500e3;
   s.dither_peak_beat_hz = 100e3;
   s.ch1.noise_v_rms = s.ch2.noise_v_rms = 0;
-  Simulator sim(s);
-  TruthCollector truth;
-  sim.set_truth_sink(&truth);
-  std::vector<std::int16_t> buf(2 * 500000);
-  for (int i = 0; i < 400; ++i) sim.generate(buf);
-  const ValidationReport r = validate(sim, truth);
+  const ValidationReport r = test_util::run_and_validate(s);
   EXPECT_NEAR(r.arw_deg_rt_h / 3.0e-4, 1.0, 0.12) << r.arw_deg_rt_h;
 }

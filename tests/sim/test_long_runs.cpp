@@ -7,6 +7,7 @@
 #include "rlg/sim/scenario.hpp"
 #include "rlg/sim/simulator.hpp"
 #include "rlg/sim/validation.hpp"
+#include "sim_test_util.hpp"
 
 using namespace rlg::sim;
 
@@ -15,12 +16,7 @@ TEST(LongRuns, TenMinuteDefaultRunHasTheTheoreticalLockInArw) {
   // 2 f_d crossings per second: 1.87e-3 deg/sqrt(h) for the paper gyro.
   Scenario s = load_scenario("paper");
   s.duration_s = 600;
-  Simulator sim(s);
-  TruthCollector truth;
-  sim.set_truth_sink(&truth);
-  std::vector<std::int16_t> buf(2 * 1000000);
-  for (int i = 0; i < 1200; ++i) sim.generate(buf);
-  const ValidationReport r = validate(sim, truth);
+  const ValidationReport r = test_util::run_and_validate(s);
   RecordProperty("arw_deg_rt_h", std::to_string(r.arw_deg_rt_h));
   EXPECT_NEAR(r.arw_theory_deg_rt_h, 1.87e-3, 0.01e-3);
   EXPECT_NEAR(r.arw_deg_rt_h / 1.87e-3, 1.0, 0.30) << r.arw_deg_rt_h;
