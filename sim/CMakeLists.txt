@@ -5,7 +5,7 @@ rlg_embed_text(${CMAKE_CURRENT_BINARY_DIR}/builtin_paper.cpp rlg::sim::builtin p
 rlg_embed_text(${CMAKE_CURRENT_BINARY_DIR}/builtin_paper_noisy.cpp rlg::sim::builtin paper_noisy_json
                ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/paper-noisy.json)
 
-add_library(rlg_sim STATIC
+set(RLG_SIM_SOURCES
   src/rng.cpp
   src/scenario.cpp
   src/physics.cpp
@@ -15,11 +15,25 @@ add_library(rlg_sim STATIC
   src/validation.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_paper.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_paper_noisy.cpp)
+
+function(rlg_sim_library name)
+  add_library(${name} STATIC ${RLG_SIM_SOURCES})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(${name} PUBLIC nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
+  rlg_project_options(${name})
+endfunction()
+
+# The library the programs use. Its grid kernels need -O3 (GCC 12 vectorises
+# only there) and -fno-trapping-math (lets it if-convert the envelope
+# selects); neither changes a single rounding.
+rlg_sim_library(rlg_sim)
 add_library(rlg::sim ALIAS rlg_sim)
-target_include_directories(rlg_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rlg_sim PUBLIC nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
-rlg_project_options(rlg_sim)
-# The grid kernels need -O3 (GCC 12 vectorises only there) and
-# -fno-trapping-math (lets it if-convert the envelope selects). Neither
-# changes a single rounding: results are bit-identical to the scalar code.
-set_source_files_properties(src/kernels.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math")
+set_source_files_properties(src/kernels.cpp TARGET_DIRECTORY rlg_sim PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math")
+
+# The same code with no vector clones and no vectorisation: the tests prove
+# that it produces the same bytes (tests/sim/CMakeLists.txt).
+if(RLG_BUILD_TESTS)
+  rlg_sim_library(rlg_sim_scalar)
+  target_compile_definitions(rlg_sim_scalar PRIVATE RLG_SIM_NO_CLONES)
+  target_compile_options(rlg_sim_scalar PRIVATE -fno-tree-vectorize)
+endif()

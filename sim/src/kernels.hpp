@@ -11,7 +11,8 @@
 #include "rlg/sim/fastmath.hpp"
 #include "rlg/sim/physics.hpp"
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && \
+    !defined(RLG_SIM_NO_CLONES)
 #define RLG_SIM_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define RLG_SIM_CLONES

@@ -26,3 +26,16 @@ set_tests_properties(rlg_sim.bad_field PROPERTIES WILL_FAIL TRUE)
 add_test(NAME rlg_sim.bad_field_message COMMAND rlg-sim --set adc.bitz=12 --no-capture -q)
 set_tests_properties(rlg_sim.bad_field_message PROPERTIES
   PASS_REGULAR_EXPRESSION "adc\\.bitz: unknown field \\(allowed here: bits, full_scale_v, sample_rate_hz\\)")
+
+# Bit-exactness: the vectorised library (with its AVX2 / AVX-512 clones) and
+# the scalar build of the same code give identical bytes and truth.
+add_executable(sim_digest sim_digest.cpp)
+target_link_libraries(sim_digest PRIVATE rlg::sim)
+add_executable(sim_digest_scalar sim_digest.cpp)
+target_link_libraries(sim_digest_scalar PRIVATE rlg_sim_scalar)
+foreach(t sim_digest sim_digest_scalar)
+  rlg_project_options(${t})
+endforeach()
+add_test(NAME sim.vector_and_scalar_builds_are_bit_identical
+  COMMAND ${CMAKE_COMMAND} -DA=$<TARGET_FILE:sim_digest> -DB=$<TARGET_FILE:sim_digest_scalar>
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/compare_outputs.cmake)

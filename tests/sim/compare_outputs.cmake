@@ -1,0 +1,10 @@
+# Runs programs A and B and fails unless they print the same, non-empty text.
+execute_process(COMMAND ${A} OUTPUT_VARIABLE out_a RESULT_VARIABLE rc_a)
+execute_process(COMMAND ${B} OUTPUT_VARIABLE out_b RESULT_VARIABLE rc_b)
+if(NOT rc_a EQUAL 0 OR NOT rc_b EQUAL 0)
+  message(FATAL_ERROR "a program failed: ${rc_a} ${rc_b}")
+endif()
+if(out_a STREQUAL "" OR NOT out_a STREQUAL out_b)
+  message(FATAL_ERROR "outputs differ:\n--- ${A}\n${out_a}--- ${B}\n${out_b}")
+endif()
+message(STATUS "identical:\n${out_a}")
