@@ -20,7 +20,7 @@ namespace {
 
 using namespace rlg::sim;
 
-/// Fans truth out to the capture writer and the in-memory collector.
+/// Fans truth out to the capture writer and the validator.
 class Tee final : public TruthSink {
  public:
   Tee(TruthSink* a, TruthSink* b) : a_(a), b_(b) {}
@@ -121,10 +121,10 @@ int main(int argc, char** argv) {
 
   try {
     Simulator sim(sc);
-    TruthCollector collector;
+    Validator validator(sim);  // streams: memory per period, not per crossing
     std::unique_ptr<CaptureWriter> writer;
     if (!no_capture) writer = std::make_unique<CaptureWriter>(out_dir, sim);
-    Tee tee(writer.get(), &collector);
+    Tee tee(writer.get(), &validator);
     sim.set_truth_sink(&tee);
 
     const std::int64_t total = sim.total_samples();
@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (show_progress) fmt::print(stderr, "\n");
 
-    const ValidationReport report = validate(sim, collector);
+    const ValidationReport report = validator.report();
     nlohmann::json run = {{"wall_s", wall},
                           {"real_time_factor", wall > 0 ? sc.duration_s / wall : 0.0},
                           {"clipped_codes", sim.stats().clipped_samples}};

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <vector>
 
 #include "rlg/sim/scenario.hpp"
@@ -246,4 +248,48 @@ TEST(BeatPhysics, IntrinsicWhiteRateNoiseGivesItsAngleRandomWalk) {
   s.ch1.noise_v_rms = s.ch2.noise_v_rms = 0;
   const ValidationReport r = test_util::run_and_validate(s);
   EXPECT_NEAR(r.arw_deg_rt_h / 3.0e-4, 1.0, 0.12) << r.arw_deg_rt_h;
+}
+
+TEST(BeatPhysics, RateProfileInputIsIntegratedExactly) {
+  // Input ramps from 0 to 1000 deg/h over 4 s, then holds: each period's
+  // input count is K times the exact integral, and the counts identity holds.
+  const auto dir = std::filesystem::temp_directory_path() / "rlg_profile_run";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "ramp.csv") << "time_s,rate_deg_per_h\n0,0\n4,1000\n";
+  std::filesystem::path base;
+  nlohmann::json doc = scenario_document("paper", &base);
+  doc["input"] = {{"kind", "profile"}, {"file", "ramp.csv"}};
+  doc["duration_s"] = 6;
+  const Scenario s = parse_scenario(doc, dir);
+  const TruthCollector truth = run(s);
+  ASSERT_EQ(truth.periods.size(), 6u);
+  const double K = derive(s).scale_factor_fringes_per_rad;
+  auto angle_deg_h_s = [](double t) { return t <= 4 ? 125.0 * t * t : 2000.0 + 1000.0 * (t - 4); };  // int rate dt
+  for (const auto& p : truth.periods) {
+    const double expected = K * (angle_deg_h_s(p.t_end_s) - angle_deg_h_s(p.t_end_s - 1)) * kRadPerDeg / 3600.0;
+    EXPECT_NEAR(p.input_fringes, expected, 1e-9) << p.index;
+  }
+  // 1000 deg/h is 0.66 fringe/s of input on this gyro.
+  EXPECT_NEAR(truth.periods.back().input_fringes, K * 1000 * kRadPerDeg / 3600, 1e-9);
+  const ValidationReport r = validate(Simulator(s), truth);
+  EXPECT_EQ(r.identity_periods, 6);
+}
+
+TEST(BeatPhysics, LockInDriftFollowsItsRampAndCrossingsStillMatchEq3) {
+  Scenario s = paper(8.0);
+  s.lockin_drift_percent = 30.0;
+  s.lockin_phase_drift_deg = 30.0;
+  Simulator sim(s);
+  TruthCollector truth;
+  sim.set_truth_sink(&truth);
+  std::vector<std::int16_t> buf(2 * sim.total_samples());
+  sim.generate(buf);
+  const double wl0 = derive(s).lockin_beat_rad_per_s;
+  ASSERT_GT(truth.crossings.size(), 5000u);
+  const auto& last = truth.crossings.back();
+  // Magnitude ramps linearly (piecewise constant per 1 ms chunk).
+  EXPECT_NEAR(last.lockin_rad_per_s / wl0, 1.0 + 0.3 * last.time_s / 8.0, 2e-4);
+  const ValidationReport r = validate(sim, truth);
+  EXPECT_GE(r.sp_correlation, 0.999);
+  EXPECT_NEAR(r.sp_slope, 1.0, 0.01);
 }

@@ -55,6 +55,38 @@ struct ValidationReport {
   nlohmann::json to_json() const;
 };
 
+/// Computes the report while the truth streams in: memory per period, not per
+/// crossing, so a run of any length can be validated.
+class Validator final : public TruthSink {
+ public:
+  explicit Validator(const Simulator& sim);
+  void on_crossing(const CrossingTruth& c) override;
+  void on_period(const PeriodTruth& p) override;
+  /// The report over everything seen so far.
+  ValidationReport report() const;
+
+ private:
+  struct OpenPeriod {
+    PeriodTruth truth;
+    double sum_error_rad = 0;
+    bool complete = true;  // all its crossings had a known error
+  };
+  void close_periods_before(double t_s);
+  void close(const OpenPeriod& p);
+
+  const Simulator& sim_;
+  std::int64_t crossings_ = 0;
+  double sx_ = 0, sy_ = 0, sxx_ = 0, syy_ = 0, sxy_ = 0, srr_ = 0, n_ = 0;
+  double sum_lockin_var_ = 0;  // sum of W_L^2 pi / |psi''| over crossings, rad^2
+  std::vector<double> dither_free_rate_;  // fringes/s per period
+  std::vector<OpenPeriod> open_;          // periods whose crossings may still arrive
+  double last_crossing_time_s_ = -1;
+  double pending_sum_rad_ = 0;    // errors of crossings after the last period end
+  bool pending_complete_ = true;
+  double identity_max_ = 0;
+  std::int64_t identity_periods_ = 0;
+};
+
 ValidationReport validate(const Simulator& sim, const TruthCollector& truth);
 
 }  // namespace rlg::sim
