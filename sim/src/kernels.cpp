@@ -116,7 +116,7 @@ RLG_SIM_CLONES void odd_points(int n_pairs, const double* __restrict ur, const d
 }
 
 template <int Stride, bool SameT>
-[[gnu::always_inline]] inline std::int64_t readout_impl(int n, const ReadoutParams& params, const double* __restrict er,
+[[gnu::always_inline]] inline void readout_impl(int n, const ReadoutParams& params, const double* __restrict er,
                                     const double* __restrict ei, const double* __restrict qr,
                                     const double* __restrict qi, const double* __restrict W,
                                     const double* __restrict Wd, const double* __restrict pr,
@@ -124,7 +124,6 @@ template <int Stride, bool SameT>
                                     const double* __restrict ri, const double* __restrict noise1,
                                     const double* __restrict noise2, std::int16_t* __restrict out) {
   const ReadoutParams p = params;
-  std::int64_t clipped = 0;
   for (int s = 0; s < n; ++s) {
     const int j = Stride > 0 ? s * Stride : s * p.stride;
     // z = p / r
@@ -153,19 +152,14 @@ template <int Stride, bool SameT>
     const double v2 = p.o2 + p.a2 * y2 + noise2[s];
     double c1 = fastmath::round_nearest(v1 * p.scale);
     double c2 = fastmath::round_nearest(v2 * p.scale);
-    // A code at either rail counts as clipped (the ADC cannot tell).
-    const int clip1 = static_cast<int>(c1 >= p.code_max) | static_cast<int>(c1 <= p.code_min);
-    const int clip2 = static_cast<int>(c2 >= p.code_max) | static_cast<int>(c2 <= p.code_min);
     c1 = std::min(std::max(c1, p.code_min), p.code_max);
     c2 = std::min(std::max(c2, p.code_min), p.code_max);
-    clipped += clip1 + clip2;
     out[2 * s] = static_cast<std::int16_t>(static_cast<int>(c1));
     out[2 * s + 1] = static_cast<std::int16_t>(static_cast<int>(c2));
   }
-  return clipped;
 }
 
-RLG_SIM_CLONES std::int64_t readout(int n, const ReadoutParams& params, const double* __restrict er,
+RLG_SIM_CLONES void readout(int n, const ReadoutParams& params, const double* __restrict er,
                                     const double* __restrict ei, const double* __restrict qr,
                                     const double* __restrict qi, const double* __restrict W,
                                     const double* __restrict Wd, const double* __restrict pr,
@@ -175,12 +169,12 @@ RLG_SIM_CLONES std::int64_t readout(int n, const ReadoutParams& params, const do
   // Specialised for the common cases: one grid point per sample, equal bandwidths.
   const bool same = params.T1 == params.T2;
   if (params.stride == 1 && same) {
-    return readout_impl<1, true>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
+    readout_impl<1, true>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
+  } else if (params.stride == 1) {
+    readout_impl<1, false>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
+  } else {
+    readout_impl<0, false>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
   }
-  if (params.stride == 1) {
-    return readout_impl<1, false>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
-  }
-  return readout_impl<0, false>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
 }
 
 }  // namespace rlg::sim::kernels

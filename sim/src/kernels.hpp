@@ -75,8 +75,7 @@ struct ReadoutParams {
 };
 
 /// ADC codes for n samples; noise1/noise2 are the additive noise voltages.
-/// Returns the number of clipped codes.
-std::int64_t readout(int n, const ReadoutParams& p, const double* __restrict er, const double* __restrict ei,
+void readout(int n, const ReadoutParams& p, const double* __restrict er, const double* __restrict ei,
                      const double* __restrict qr, const double* __restrict qi, const double* __restrict W,
                      const double* __restrict Wd, const double* __restrict pr, const double* __restrict pi,
                      const double* __restrict rr, const double* __restrict ri, const double* __restrict noise1,

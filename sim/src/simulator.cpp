@@ -532,7 +532,7 @@ struct Simulator::Impl {
     rp.code_min = code_min;
     rp.code_max = code_max;
     rp.stride = m;
-    stats.clipped_samples += kernels::readout(kSamplesPerChunk, rp, er.data(), ei.data(), qr.data(), qi.data(),
+    kernels::readout(kSamplesPerChunk, rp, er.data(), ei.data(), qr.data(), qi.data(),
                                               W.data(), Wd.data(), pr.data(), pi.data(), rr.data(), ri.data(),
                                               noise1.data(), noise2.data(), out.data());
     if (!probe.empty()) {
@@ -575,6 +575,12 @@ void Simulator::generate(std::span<std::int16_t> interleaved) {
     const std::size_t n = std::min(pairs, s.out_len - s.out_pos);
     std::copy_n(s.out.begin() + static_cast<std::ptrdiff_t>(2 * s.out_pos), 2 * n,
                 interleaved.begin() + static_cast<std::ptrdiff_t>(2 * pos));
+    // Codes at either rail count as clipped (the ADC cannot tell them apart).
+    std::int64_t clipped = 0;
+    for (std::size_t i = 2 * pos; i < 2 * (pos + n); ++i) {
+      clipped += static_cast<int>(interleaved[i] == s.code_max) | static_cast<int>(interleaved[i] == s.code_min);
+    }
+    s.stats.clipped_samples += clipped;
     if (!s.probe.empty()) {
       const std::size_t np = std::min(n, s.probe.size() - s.probe_pos);
       std::copy_n(s.out_phase.begin() + static_cast<std::ptrdiff_t>(s.out_pos), np,

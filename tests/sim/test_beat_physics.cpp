@@ -293,3 +293,72 @@ TEST(BeatPhysics, LockInDriftFollowsItsRampAndCrossingsStillMatchEq3) {
   EXPECT_GE(r.sp_correlation, 0.999);
   EXPECT_NEAR(r.sp_slope, 1.0, 0.01);
 }
+
+namespace {
+
+/// A static beat (no dither, no lock-in, no noise) at `beat_hz`; returns the
+/// ADC codes of channel 1 over 10 ms.
+std::vector<double> static_beat_ch1(double beat_hz, double bandwidth_hz, std::vector<double>* psi) {
+  Scenario s = paper(0.01);
+  s.dither_peak_beat_hz = 0.0;
+  s.noise_injection_percent = 0.0;
+  s.lockin_deg_per_h = 0.0;
+  s.input_kind = InputKind::Constant;
+  s.constant_rate_deg_per_h = rad_per_s_to_deg_per_h(beat_hz / derive(s).scale_factor_fringes_per_rad);
+  s.ch1.noise_v_rms = s.ch2.noise_v_rms = 0.0;
+  s.ch1.offset_v = 0.0;
+  s.ch1.bandwidth_hz = bandwidth_hz;
+  s.adc_bits = 16;
+  Simulator sim(s);
+  const auto n = static_cast<std::size_t>(sim.total_samples());
+  std::vector<std::int16_t> codes(2 * n);
+  psi->assign(n, 0.0);
+  sim.set_phase_probe(*psi);
+  sim.generate(codes);
+  for (auto& p : *psi) p += sim.initial_phase_rad();  // the probe gives psi - psi(0)
+  std::vector<double> y;
+  for (std::size_t i = 0; i < codes.size() / 2; ++i) y.push_back(codes[2 * i] / 32768.0 / s.ch1.amplitude_v);
+  return y;
+}
+
+}  // namespace
+
+TEST(Readout, PhotodiodeBandwidthIsAFirstOrderLowPass) {
+  // 150 kHz beat through a 300 kHz first-order stage: gain 1/sqrt(1 + 0.25), lag atan(0.5).
+  std::vector<double> psi;
+  const std::vector<double> y = static_beat_ch1(150e3, 300e3, &psi);
+  const Scenario s = paper(0.01);
+  const double beta = (s.lockin_phase_deg + s.offset_angle_deg) * kRadPerDeg;
+  // Project onto sin/cos of the true readout phase: y = g sin(psi_H1 - lag).
+  double ss = 0, sc = 0;
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    ss += y[i] * std::sin(psi[i] + beta);
+    sc += y[i] * std::cos(psi[i] + beta);
+  }
+  const double n = static_cast<double>(y.size()) / 2.0;
+  const double gain = std::hypot(ss, sc) / n;
+  const double lag = std::atan2(-sc, ss);
+  EXPECT_NEAR(gain, 1.0 / std::sqrt(1.25), 2e-4);
+  EXPECT_NEAR(lag, std::atan(0.5), 2e-4);
+}
+
+TEST(Readout, AdcClipsAtItsRailsAndCountsIt) {
+  Scenario s = paper(0.05);
+  s.ch1.amplitude_v = 1.2;  // beyond the +-1 V input range
+  std::vector<std::int16_t> codes;
+  Simulator sim(s);
+  codes.resize(2 * sim.total_samples());
+  sim.generate(codes);
+  int at_top = 0, at_bottom = 0, ch2_rail = 0;
+  for (std::size_t i = 0; i < codes.size(); i += 2) {
+    at_top += codes[i] == 8191;
+    at_bottom += codes[i] == -8192;
+    ch2_rail += codes[i + 1] == 8191 || codes[i + 1] == -8192;
+    ASSERT_LE(codes[i], 8191);
+    ASSERT_GE(codes[i], -8192);
+  }
+  EXPECT_GT(at_top, 1000);
+  EXPECT_GT(at_bottom, 1000);
+  EXPECT_EQ(ch2_rail, 0);
+  EXPECT_EQ(sim.stats().clipped_samples, at_top + at_bottom);
+}

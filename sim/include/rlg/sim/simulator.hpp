@@ -64,7 +64,7 @@ class TruthSink {
 
 struct SimulatorStats {
   std::int64_t samples = 0;
-  std::int64_t clipped_samples = 0;   ///< ADC codes that hit a rail (either channel)
+  std::int64_t clipped_samples = 0;   ///< handed-out ADC codes at a rail (counted per channel)
   std::int64_t crossings = 0;
 };
 
