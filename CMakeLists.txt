@@ -22,6 +22,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(fmt 9 REQUIRED)
 
+add_subdirectory(firmware)
 add_subdirectory(sim)
 add_subdirectory(host_tools)
 

@@ -1,0 +1,49 @@
+// Start-up configuration of the pipeline. validate() refuses invalid values
+// with a named reason (Status, status_text()).
+#pragma once
+
+#include <cstdint>
+
+#include "rlg/fw/status.hpp"
+
+namespace rlg::fw {
+
+/// How the dither is removed from the counter before the synchronized low-pass.
+enum class SyncMethod : std::uint8_t {
+  /// Sample the dither-free angle at every turnaround: there the dither angle
+  /// is at an extreme and, for a harmonic dither, equals -psi''/w_d^2.
+  /// Exact for both noise-injection models (the default).
+  Turnaround,
+  /// Sample the counter midway between turnarounds (the rate peaks), where a
+  /// dither of constant amplitude has zero angle. Exact only when the
+  /// amplitude changes in the angle envelope; kept for comparison.
+  MidwayPhase,
+};
+
+inline constexpr std::uint32_t kMaxBlockSamples = 1024;  ///< sample pairs per process() call
+inline constexpr std::uint32_t kRingSamples = 4096;      ///< history kept for crossing windows (power of 2)
+
+struct PipelineConfig {
+  std::uint32_t sample_rate_hz = 2'000'000;     ///< ADC sample rate, [100 kHz, 20 MHz]
+  std::uint32_t dither_frequency_mhz = 359'000; ///< nominal dither frequency in milli-Hz, [50, 2000] Hz
+  std::uint32_t output_rate_mhz = 1'000;        ///< output records per 1000 s (1000 = 1 Hz), [1, 1e6]
+  std::uint8_t adc_bits = 14;                   ///< [8, 16]
+  std::uint16_t window_half_width = 0;          ///< crossing window half width in samples; 0 = 128 us worth (256 at 2 MHz)
+  std::uint16_t hysteresis_counts = 8;          ///< turnaround trigger hysteresis, counts (1/4 fringe), [4, 64]
+  bool interpolation = true;                    ///< sub-count phase interpolation of the counter
+  SyncMethod sync = SyncMethod::Turnaround;
+};
+
+/// Values derived from a valid configuration.
+struct DerivedConfig {
+  std::uint32_t output_period_samples;
+  std::uint32_t window_half_width;
+  std::uint32_t half_period_samples_nominal;  ///< fs / (2 f_d), rounded
+  std::int32_t code_min;
+  std::int32_t code_max;
+};
+
+/// Check every field; on success fill `out`.
+Status validate(const PipelineConfig& cfg, DerivedConfig& out);
+
+}  // namespace rlg::fw

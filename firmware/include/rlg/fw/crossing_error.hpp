@@ -1,0 +1,75 @@
+// Stage 3 of Fig. 1: the per-crossing error terms.
+//
+// On a window of 2W+1 samples around a turnaround the corrected phase
+// psi_H1(t) is fitted by least squares with a quartic in u = (i - centre)/W
+// (integer weights precomputed at start-up, so the fit is five dot
+// products). From the fit:
+//   - the zero-rate instant t0 (vertex, Newton on the derivative),
+//   - psi'' there (the curvature), and S = sqrt(2 pi / |psi''|) in samples,
+//   - the photodiode values sin psi_H1 and sin psi_H2 = cos psi_H1 there,
+//   - the P1 and P2 terms of eq. 5 with the sign convention the simulator's
+//     stationary-phase test proved: a phase maximum (psi'' < 0) is the
+//     paper's "+" crossing. With a = W_L sin(beta + pi/4),
+//     b = W_L cos(beta + pi/4), the crossing errors of a cycle are a P1 + b P2.
+//   - the dither-free phase at t0: a harmonic dither at its extreme has angle
+//     -psi''/w_d^2, so phi_free = phi(t0) + psi''/w_d^2.
+// The lock-in step of the crossing itself is odd about t0 to first order, so
+// it leaves the even fit terms (curvature, value at t0) alone.
+#pragma once
+
+#include <cstdint>
+
+#include "rlg/fw/config.hpp"
+#include "rlg/fw/frontend_filter.hpp"
+
+namespace rlg::fw {
+
+/// One history entry: the raw codes and the low 32 bits of the x4 count.
+struct RingEntry {
+  std::int16_t ch1;
+  std::int16_t ch2;
+  std::int32_t count_lo;
+};
+
+/// Least-squares weights of the quartic fit: a_k = (sum_i w[k][i] phi_i) >> shift[k].
+struct CrossingFitWeights {
+  static constexpr int kTerms = 5;
+  static constexpr std::uint32_t kMaxPoints = 2 * 1024 + 1;
+  std::int32_t w[kTerms][kMaxPoints];
+  int shift[kTerms];
+  std::uint32_t half_width;
+};
+
+/// Fills the weights for a window of 2W+1 points (start-up only; uses double).
+void crossing_fit_init(CrossingFitWeights& fw, std::uint32_t half_width);
+
+struct CrossingResult {
+  std::int64_t t0_q16;            ///< zero-rate instant, sample index Q.16
+  int direction;                  ///< +1 phase minimum (psi'' > 0), -1 phase maximum
+  std::int64_t curvature_q24;     ///< d2 phi/du2 at t0, fringes Q.24 (u = samples / W)
+  std::int64_t s_q16;             ///< sqrt(2 pi / |psi''|) in samples, Q.16
+  std::int32_t sin_h1_q30;        ///< sin psi_H1 at t0
+  std::int32_t sin_h2_q30;        ///< sin psi_H2 = cos psi_H1 at t0
+  std::int64_t phase_q32;         ///< psi_H1(t0) in fringes, Q.32 (absolute, counter-anchored)
+  std::int64_t dither_free_q32;   ///< phase_q32 + psi''/w_d^2 in fringes, Q.32
+  std::int64_t p1_q16;            ///< this crossing's contribution to acc1 (samples, Q.16)
+  std::int64_t p2_q16;            ///< and to acc2
+  bool valid;
+};
+
+/// Analyse the window centred on sample `centre` (its entries, and W more on
+/// either side for re-centring, must be in the ring). `count_now` (the x4
+/// count of the newest sample) restores the full counts from the ring's low
+/// 32 bits. `half_period_q16` is the measured dither half period (samples,
+/// Q.16). `interpolation` false: phase from the counter only (quarter
+/// fringes). `scratch` holds kMaxPoints int32.
+CrossingResult crossing_analyse(const CrossingFitWeights& fw, const RingEntry* ring, std::uint32_t ring_mask,
+                                std::uint64_t centre, std::int64_t count_now, const FrontEndCorrection& corr,
+                                std::int64_t half_period_q16, int expected_direction, bool interpolation,
+                                std::int32_t* scratch);
+
+/// Absolute phase of one sample in fringes Q.32, anchored on its x4 count:
+/// the turn that puts the fine phase nearest the counted quadrant's middle.
+std::int64_t anchored_phase_q32(std::int64_t count_x4, std::uint32_t bam);
+
+}  // namespace rlg::fw

@@ -1,0 +1,91 @@
+// Stage 1 of Fig. 1: the front-end filter. Estimates each photodiode
+// channel's DC offset and gain and the quadrature phase error continuously
+// from the signals themselves (a least-squares fit of the Lissajous ellipse,
+// Heydemann's method), and applies the correction to the samples the
+// crossing analysis needs.
+//
+// Model: ch1 = o1 + A1 sin(psi), ch2 = o2 + A2 cos(psi + eps). Corrected:
+//   s = (ch1 - o1)/A1 = sin psi,  c = ((ch2 - o2)/A2 + s sin eps)/cos eps = cos psi.
+//
+// Moments of every 32nd sample are summed in int64 over sub-blocks of 1024
+// points (|x|^4 <= 2^52 for 14-bit codes: sums < 2^62), folded into double
+// and solved every 16384 points (0.26 s at 2 MHz). The solve is not on the
+// per-sample path; it uses only IEEE double arithmetic (no libm but sqrt),
+// so host and target agree bit for bit.
+#pragma once
+
+#include <cstdint>
+
+namespace rlg::fw {
+
+/// The correction in fixed point.
+struct FrontEndCorrection {
+  std::int32_t off1_q8 = 0;      ///< channel offsets, ADC codes, Q.8
+  std::int32_t off2_q8 = 0;
+  std::int32_t gain1 = 0;        ///< 2^38 / A1 (A in codes): s_q30 = ((x*256 - off) * gain) >> 16
+  std::int32_t gain2 = 0;
+  std::int32_t sec_q30 = 1 << 30;  ///< 1 / cos(eps), q30
+  std::int32_t tan_q30 = 0;        ///< tan(eps), q30
+  std::int16_t thr1 = 0;         ///< counter thresholds: offsets rounded to codes
+  std::int16_t thr2 = 0;
+  double amp1_codes = 0;         ///< for status and tools
+  double amp2_codes = 0;
+  double quad_error_rad = 0;
+  bool valid = false;
+};
+
+struct FrontEndState {
+  static constexpr int kMoments = 14;
+  static constexpr std::uint32_t kSubBlock = 1024;  ///< points per int64 sub-block
+  static constexpr std::uint32_t kSolveEvery = 16384;  ///< points per solve
+  std::int64_t m[kMoments];      ///< current sub-block: X^4, X^3Y, X^2Y^2, XY^3, Y^4, X^3, X^2Y, XY^2, Y^3, X^2, XY, Y^2, X, Y
+  double acc[kMoments];          ///< folded sub-blocks since the last solve
+  std::uint32_t n_sub;           ///< points in the current sub-block
+  std::uint32_t n_acc;           ///< points since the last solve
+  std::int32_t cx, cy;           ///< centre the moments are taken about (codes)
+  int shift;                     ///< X = (x - cx) >> shift (shift = max(0, bits - 14))
+  std::int32_t loss_threshold_codes;  ///< amplitude below this is a lost signal
+  bool loss1, loss2;             ///< latest verdicts
+  std::uint32_t solves;          ///< number of successful solves
+  FrontEndCorrection corr;
+};
+
+void frontend_init(FrontEndState& st, int adc_bits);
+
+/// Add one (sub)sample to the moments.
+inline void frontend_accumulate(FrontEndState& st, std::int16_t ch1, std::int16_t ch2) {
+  const std::int64_t X = (static_cast<std::int32_t>(ch1) - st.cx) >> st.shift;
+  const std::int64_t Y = (static_cast<std::int32_t>(ch2) - st.cy) >> st.shift;
+  const std::int64_t X2 = X * X, Y2 = Y * Y, XY = X * Y;
+  st.m[0] += X2 * X2;
+  st.m[1] += X2 * XY;
+  st.m[2] += X2 * Y2;
+  st.m[3] += XY * Y2;
+  st.m[4] += Y2 * Y2;
+  st.m[5] += X2 * X;
+  st.m[6] += X2 * Y;
+  st.m[7] += X * Y2;
+  st.m[8] += Y2 * Y;
+  st.m[9] += X2;
+  st.m[10] += XY;
+  st.m[11] += Y2;
+  st.m[12] += X;
+  st.m[13] += Y;
+  ++st.n_sub;
+}
+
+/// Fold the sub-block when full, and solve when enough points are in.
+/// Returns true when a new correction was produced (valid or not).
+bool frontend_step(FrontEndState& st);
+
+/// Corrected sin psi and cos psi of one sample, q30.
+inline void frontend_apply(const FrontEndCorrection& c, std::int16_t ch1, std::int16_t ch2, std::int32_t& s_q30,
+                           std::int32_t& c_q30) {
+  const std::int64_t s = ((static_cast<std::int64_t>(ch1) * 256 - c.off1_q8) * c.gain1) >> 16;
+  const std::int64_t y = ((static_cast<std::int64_t>(ch2) * 256 - c.off2_q8) * c.gain2) >> 16;
+  const std::int64_t cc = (y * c.sec_q30 + s * c.tan_q30) >> 30;
+  s_q30 = static_cast<std::int32_t>(s > INT32_MAX ? INT32_MAX : (s < INT32_MIN ? INT32_MIN : s));
+  c_q30 = static_cast<std::int32_t>(cc > INT32_MAX ? INT32_MAX : (cc < INT32_MIN ? INT32_MIN : cc));
+}
+
+}  // namespace rlg::fw

@@ -1,0 +1,132 @@
+// Stage 6 of Fig. 1: sampling and the synchronized low-pass.
+//
+// The counter (as its dither-free angle) and acc1/acc2 are sampled at the
+// same instants, the turnarounds (or, for comparison, midway between them),
+// and all three pass through the same filter: linear interpolation onto the
+// output instants, then differencing into per-period increments. The same
+// filter at the same instants gives X, Y and Z the same delay, which is what
+// keeps them synchronous (the paper's point). A crossing's own lock-in error
+// is half in the phase at its turnaround (the step is odd about t0), so the
+// sampled accumulators carry half of that crossing's P terms too.
+//
+// When no sync samples arrive (dither stopped, input above the dither bias),
+// records are still made, from the raw counter at the output instants, and
+// flagged.
+#pragma once
+
+#include <cstdint>
+
+#include "rlg/fw/output_record.hpp"
+
+namespace rlg::fw {
+
+struct SyncSample {
+  std::int64_t t_q16;  ///< sample index, Q.16
+  std::int64_t x_q24;  ///< dither-free angle, counts Q.24
+  std::int64_t y_q16;  ///< acc1 there
+  std::int64_t z_q16;  ///< acc2 there
+};
+
+/// The raw counter at an output instant (the fallback).
+struct CounterSnapshot {
+  std::uint64_t n;
+  std::int64_t x_q24;
+  std::int64_t y_q16;
+  std::int64_t z_q16;
+};
+
+struct SyncLowpassState {
+  static constexpr int kSnapshots = 16;
+  SyncSample prev{};
+  bool have_prev = false;
+  std::uint64_t next_out = 0;          ///< sample index of the next output instant
+  std::uint32_t period = 0;            ///< samples per output period
+  std::int64_t last_x = 0, last_y = 0, last_z = 0;
+  bool have_last = false;              ///< the first instant only sets the base
+  CounterSnapshot snaps[kSnapshots]{};
+  std::uint32_t snap_head = 0, snap_count = 0;
+};
+
+/// An output instant's values, ready to be made a record by the pipeline.
+struct SyncOutput {
+  std::uint64_t instant;
+  std::int64_t x_q24, y_q16, z_q16;   ///< increments since the previous instant
+  bool from_counter;                  ///< fallback: raw counter, no dither removal
+  bool first;                         ///< base instant: no record
+};
+
+void sync_init(SyncLowpassState& st, std::uint32_t period_samples);
+
+/// Add a sync sample; calls `out` for every output instant it completes.
+template <typename F>
+void sync_add(SyncLowpassState& st, const SyncSample& s, F&& out);
+
+/// Remember the raw counter at an output instant.
+void sync_snapshot(SyncLowpassState& st, const CounterSnapshot& snap);
+
+/// Output instants older than `deadline` that no sync sample will complete
+/// any more are made from their snapshots.
+template <typename F>
+void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out);
+
+// --- implementation -------------------------------------------------------
+
+namespace detail {
+inline SyncOutput sync_emit(SyncLowpassState& st, std::uint64_t instant, std::int64_t x, std::int64_t y,
+                            std::int64_t z, bool from_counter) {
+  SyncOutput o{instant, x - st.last_x, y - st.last_y, z - st.last_z, from_counter, !st.have_last};
+  st.last_x = x;
+  st.last_y = y;
+  st.last_z = z;
+  st.have_last = true;
+  st.next_out += st.period;
+  return o;
+}
+/// Drop snapshots older than the next instant.
+inline void sync_drop_old(SyncLowpassState& st) {
+  while (st.snap_count > 0 && st.snaps[st.snap_head].n < st.next_out) {
+    st.snap_head = (st.snap_head + 1) % SyncLowpassState::kSnapshots;
+    --st.snap_count;
+  }
+}
+}  // namespace detail
+
+template <typename F>
+void sync_add(SyncLowpassState& st, const SyncSample& s, F&& out) {
+  if (st.have_prev) {
+    const std::int64_t ta = st.prev.t_q16;
+    const std::int64_t tb = s.t_q16;
+    while (tb > ta && static_cast<std::int64_t>(st.next_out << 16) <= tb) {
+      const std::int64_t to = static_cast<std::int64_t>(st.next_out << 16);
+      if (to < ta) break;  // before the previous sample: left to the fallback
+      // Linear interpolation, the same for X, Y, Z: f = (to - ta)/(tb - ta), Q.30.
+      const std::int64_t f = ((to - ta) << 30) / (tb - ta);
+      const std::int64_t x = st.prev.x_q24 + (((s.x_q24 - st.prev.x_q24) * f) >> 30);
+      const std::int64_t y = st.prev.y_q16 + (((s.y_q16 - st.prev.y_q16) * f) >> 30);
+      const std::int64_t z = st.prev.z_q16 + (((s.z_q16 - st.prev.z_q16) * f) >> 30);
+      out(detail::sync_emit(st, st.next_out, x, y, z, false));
+      detail::sync_drop_old(st);
+    }
+  }
+  st.prev = s;
+  st.have_prev = true;
+}
+
+template <typename F>
+void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out) {
+  while (st.next_out < deadline) {
+    detail::sync_drop_old(st);
+    if (st.snap_count == 0 || st.snaps[st.snap_head].n != st.next_out) {
+      // No snapshot (it was never taken): hold the last values.
+      out(detail::sync_emit(st, st.next_out, st.last_x, st.last_y, st.last_z, true));
+      continue;
+    }
+    const CounterSnapshot& c = st.snaps[st.snap_head];
+    out(detail::sync_emit(st, st.next_out, c.x_q24, c.y_q16, c.z_q16, true));
+    // A later sync sample must not interpolate across the gap.
+    st.have_prev = false;
+  }
+  detail::sync_drop_old(st);
+}
+
+}  // namespace rlg::fw

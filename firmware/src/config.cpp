@@ -1,0 +1,46 @@
+#include "rlg/fw/config.hpp"
+
+namespace rlg::fw {
+
+const char* status_text(Status s) {
+  switch (s) {
+    case Status::Ok: return "ok";
+    case Status::SampleRateOutOfRange: return "sample_rate_hz out of range [100000, 20000000]";
+    case Status::DitherFrequencyOutOfRange: return "dither_frequency_mhz out of range [50000, 2000000] (50 to 2000 Hz)";
+    case Status::DitherTooFastForSampleRate: return "fewer than 200 samples per dither half cycle: raise sample_rate_hz";
+    case Status::OutputRateOutOfRange: return "output_rate_mhz out of range [1, 1000000] (0.001 Hz to 1 kHz)";
+    case Status::OutputPeriodNotWhole: return "sample_rate_hz * 1000 / output_rate_mhz is not a whole number of samples";
+    case Status::AdcBitsOutOfRange: return "adc_bits out of range [8, 16]";
+    case Status::WindowOutOfRange: return "window_half_width out of range [16, 1024] samples, or the window does not fit a half cycle";
+    case Status::HysteresisOutOfRange: return "hysteresis_counts out of range [4, 64]";
+    case Status::BlockTooLong: return "block longer than kMaxBlockSamples";
+  }
+  return "unknown status";
+}
+
+Status validate(const PipelineConfig& cfg, DerivedConfig& out) {
+  if (cfg.sample_rate_hz < 100'000 || cfg.sample_rate_hz > 20'000'000) return Status::SampleRateOutOfRange;
+  if (cfg.dither_frequency_mhz < 50'000 || cfg.dither_frequency_mhz > 2'000'000) return Status::DitherFrequencyOutOfRange;
+  // Half period in samples: fs * 1000 / (2 f_mHz).
+  const std::uint64_t half = (std::uint64_t{cfg.sample_rate_hz} * 1000U + cfg.dither_frequency_mhz) /
+                             (2U * std::uint64_t{cfg.dither_frequency_mhz});
+  if (half < 200) return Status::DitherTooFastForSampleRate;
+  if (cfg.output_rate_mhz < 1 || cfg.output_rate_mhz > 1'000'000) return Status::OutputRateOutOfRange;
+  const std::uint64_t num = std::uint64_t{cfg.sample_rate_hz} * 1000U;
+  if (num % cfg.output_rate_mhz != 0) return Status::OutputPeriodNotWhole;
+  const std::uint64_t period = num / cfg.output_rate_mhz;
+  if (period > 0xFFFFFFFFULL) return Status::OutputRateOutOfRange;
+  if (cfg.adc_bits < 8 || cfg.adc_bits > 16) return Status::AdcBitsOutOfRange;
+  std::uint32_t w = cfg.window_half_width;
+  if (w == 0) w = static_cast<std::uint32_t>((std::uint64_t{cfg.sample_rate_hz} * 128U + 500'000U) / 1'000'000U);
+  if (w < 16 || w > 1024 || 4 * std::uint64_t{w} > half || 2 * w + 1 > kRingSamples / 2) return Status::WindowOutOfRange;
+  if (cfg.hysteresis_counts < 4 || cfg.hysteresis_counts > 64) return Status::HysteresisOutOfRange;
+  out.output_period_samples = static_cast<std::uint32_t>(period);
+  out.window_half_width = w;
+  out.half_period_samples_nominal = static_cast<std::uint32_t>(half);
+  out.code_max = (1 << (cfg.adc_bits - 1)) - 1;
+  out.code_min = -(1 << (cfg.adc_bits - 1));
+  return Status::Ok;
+}
+
+}  // namespace rlg::fw

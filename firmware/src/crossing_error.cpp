@@ -1,0 +1,200 @@
+#include "rlg/fw/crossing_error.hpp"
+
+#include "rlg/fw/fixed.hpp"
+
+namespace rlg::fw {
+
+void crossing_fit_init(CrossingFitWeights& fw, std::uint32_t half_width) {
+  const int W = static_cast<int>(half_width);
+  const int n = 2 * W + 1;
+  fw.half_width = half_width;
+  // Normal matrix of the basis u^k, k = 0..4.
+  double M[5][5] = {};
+  for (int i = -W; i <= W; ++i) {
+    const double u = static_cast<double>(i) / W;
+    double p[9];
+    p[0] = 1;
+    for (int k = 1; k < 9; ++k) p[k] = p[k - 1] * u;
+    for (int r = 0; r < 5; ++r)
+      for (int c = 0; c < 5; ++c) M[r][c] += p[r + c];
+  }
+  // Invert by Gauss-Jordan.
+  double inv[5][5] = {};
+  for (int r = 0; r < 5; ++r) inv[r][r] = 1;
+  for (int c = 0; c < 5; ++c) {
+    int piv = c;
+    for (int r = c + 1; r < 5; ++r)
+      if ((M[r][c] < 0 ? -M[r][c] : M[r][c]) > (M[piv][c] < 0 ? -M[piv][c] : M[piv][c])) piv = r;
+    for (int k = 0; k < 5; ++k) {
+      double t = M[c][k]; M[c][k] = M[piv][k]; M[piv][k] = t;
+      t = inv[c][k]; inv[c][k] = inv[piv][k]; inv[piv][k] = t;
+    }
+    const double d = M[c][c];
+    for (int k = 0; k < 5; ++k) { M[c][k] /= d; inv[c][k] /= d; }
+    for (int r = 0; r < 5; ++r) {
+      if (r == c) continue;
+      const double f = M[r][c];
+      for (int k = 0; k < 5; ++k) { M[r][k] -= f * M[c][k]; inv[r][k] -= f * inv[c][k]; }
+    }
+  }
+  for (int k = 0; k < 5; ++k) {
+    // Largest weight, then the shift that puts it just under 2^22.
+    double mx = 0;
+    for (int i = -W; i <= W; ++i) {
+      const double u = static_cast<double>(i) / W;
+      double p = 1, w = 0;
+      for (int j = 0; j < 5; ++j) { w += inv[k][j] * p; p *= u; }
+      mx = (w < 0 ? -w : w) > mx ? (w < 0 ? -w : w) : mx;
+    }
+    int shift = 0;
+    while (mx * static_cast<double>(1LL << (shift + 1)) < 4194304.0 && shift < 60) ++shift;
+    fw.shift[k] = shift;
+    const double scale = static_cast<double>(1LL << shift);
+    for (int i = -W; i <= W; ++i) {
+      const double u = static_cast<double>(i) / W;
+      double p = 1, w = 0;
+      for (int j = 0; j < 5; ++j) { w += inv[k][j] * p; p *= u; }
+      const double v = w * scale;
+      fw.w[k][i + W] = static_cast<std::int32_t>(v < 0 ? v - 0.5 : v + 0.5);
+    }
+  }
+  (void)n;
+}
+
+std::int64_t anchored_phase_q32(std::int64_t count_x4, std::uint32_t bam) {
+  // Middle of the counted quadrant: (count + 1/2) / 4 fringes = (2 count + 1) 2^29 in Q.32.
+  const std::int64_t target = (2 * count_x4 + 1) * (std::int64_t{1} << 29);
+  const std::int64_t diff = target - static_cast<std::int64_t>(bam);
+  const std::int64_t turns = (diff + (std::int64_t{1} << 31)) >> 32;
+  return static_cast<std::int64_t>(bam) + turns * (std::int64_t{1} << 32);
+}
+
+namespace {
+
+constexpr std::int64_t kPiQ29 = 1686629713LL;  // pi * 2^29
+
+struct Fit {
+  std::int64_t a[5];  // fringes, Q.24, in u = (i - centre) / W
+  std::int64_t u_q30; // vertex
+  std::int64_t value_q24, curvature_q24;
+};
+
+/// Fit the window centred on `centre`; phase relative to the centre sample.
+bool fit_window(const CrossingFitWeights& fw, const RingEntry* ring, std::uint32_t mask, std::uint64_t centre,
+                const FrontEndCorrection& corr, Fit& f, std::uint32_t& centre_bam, std::int32_t* phase) {
+  const int W = static_cast<int>(fw.half_width);
+  // Fine phase of every window sample, unwrapped along the window (Q.24
+  // fringes; the sum is kept in Q.32 so no rounding accumulates).
+  std::uint32_t bam_prev = 0;
+  std::int64_t unwrapped_q32 = 0;
+  for (int i = -W; i <= W; ++i) {
+    const RingEntry& e = ring[(centre + static_cast<std::uint64_t>(static_cast<std::int64_t>(i))) & mask];
+    std::int32_t s = 0, c = 0;
+    frontend_apply(corr, e.ch1, e.ch2, s, c);
+    const std::uint32_t b = atan2_bam(s, c);
+    if (i != -W) unwrapped_q32 += static_cast<std::int32_t>(b - bam_prev);
+    phase[i + W] = static_cast<std::int32_t>(unwrapped_q32 >> 8);
+    bam_prev = b;
+    if (i == 0) centre_bam = b;
+  }
+  const std::int32_t ref = phase[W];
+  for (int k = 0; k < 5; ++k) {
+    std::int64_t acc = 0;
+    for (int i = 0; i <= 2 * W; ++i) acc += static_cast<std::int64_t>(fw.w[k][i]) * (phase[i] - ref);
+    f.a[k] = acc >> fw.shift[k];
+  }
+  // Vertex: a1 + 2 a2 u + 3 a3 u^2 + 4 a4 u^3 = 0, Newton from -a1/(2 a2).
+  if (f.a[2] == 0) return false;
+  std::int64_t u = -(f.a[1] << 30) / (2 * f.a[2]);
+  for (int it = 0; it < 3; ++it) {
+    if (u > (1LL << 30) || u < -(1LL << 30)) return false;
+    const std::int64_t u2 = (u * u) >> 30;
+    const std::int64_t u3 = (u2 * u) >> 30;
+    const std::int64_t g = f.a[1] + ((2 * f.a[2] * u) >> 30) + ((3 * f.a[3] * u2) >> 30) + ((4 * f.a[4] * u3) >> 30);
+    const std::int64_t gp = 2 * f.a[2] + ((6 * f.a[3] * u) >> 30) + ((12 * f.a[4] * u2) >> 30);
+    if (gp == 0) return false;
+    u -= (g << 30) / gp;
+  }
+  if (u > (1LL << 29) || u < -(1LL << 29)) return false;  // vertex must lie in the inner half
+  const std::int64_t u2 = (u * u) >> 30;
+  const std::int64_t u3 = (u2 * u) >> 30;
+  const std::int64_t u4 = (u3 * u) >> 30;
+  f.u_q30 = u;
+  f.value_q24 = f.a[0] + ((f.a[1] * u) >> 30) + ((f.a[2] * u2) >> 30) + ((f.a[3] * u3) >> 30) + ((f.a[4] * u4) >> 30);
+  f.curvature_q24 = 2 * f.a[2] + ((6 * f.a[3] * u) >> 30) + ((12 * f.a[4] * u2) >> 30);
+  return true;
+}
+
+}  // namespace
+
+CrossingResult crossing_analyse(const CrossingFitWeights& fw, const RingEntry* ring, std::uint32_t mask,
+                                std::uint64_t centre, std::int64_t count_now, const FrontEndCorrection& corr,
+                                std::int64_t half_period_q16, int expected_direction, bool interpolation,
+                                std::int32_t* scratch) {
+  CrossingResult r{};
+  r.valid = false;
+  const std::int64_t W = fw.half_width;
+  Fit f{};
+  std::uint32_t cbam = 0;
+  if (!fit_window(fw, ring, mask, centre, corr, f, cbam, scratch)) return r;
+  // Re-centre once on the vertex if the trigger's extreme was off by more than a sample.
+  const std::int64_t off = (f.u_q30 * W + (1LL << 29)) >> 30;
+  if (off > 1 || off < -1) {
+    centre = static_cast<std::uint64_t>(static_cast<std::int64_t>(centre) + off);
+    if (!fit_window(fw, ring, mask, centre, corr, f, cbam, scratch)) return r;
+  }
+  r.direction = f.curvature_q24 > 0 ? +1 : -1;
+  if (expected_direction != 0 && r.direction != expected_direction) return r;
+  const std::int64_t cabs = f.curvature_q24 < 0 ? -f.curvature_q24 : f.curvature_q24;
+  if (cabs < (1 << 20)) return r;  // under 1/16 fringe of curvature over the window: no real turnaround
+  r.curvature_q24 = f.curvature_q24;
+  r.t0_q16 = static_cast<std::int64_t>(centre << 16) + ((f.u_q30 * W) >> 14);
+
+  // Absolute phase: the centre sample anchored on the counter, plus the fit.
+  const RingEntry& ce = ring[centre & mask];
+  // The centre's full count from its low 32 bits and the count now.
+  const auto full_count = [count_now](std::int32_t lo) {
+    return count_now + static_cast<std::int32_t>(static_cast<std::uint32_t>(lo) - static_cast<std::uint32_t>(count_now));
+  };
+  const std::int64_t count_c = full_count(ce.count_lo);
+  const std::int64_t centre_q32 = anchored_phase_q32(count_c, cbam);
+  if (interpolation) {
+    r.phase_q32 = centre_q32 + (f.value_q24 << 8);
+  } else {
+    // Counter only: the middle of the counted quadrant at the sample nearest t0.
+    const std::int64_t n0 = (r.t0_q16 + (1 << 15)) >> 16;
+    const std::int64_t c0 = full_count(ring[static_cast<std::uint64_t>(n0) & mask].count_lo);
+    r.phase_q32 = (2 * c0 + 1) * (std::int64_t{1} << 29);
+  }
+  // S = W / sqrt(curvature) samples: sqrt(c_q24 << 32) = sqrt(c) 2^28.
+  const std::uint32_t sq = isqrt64(static_cast<std::uint64_t>(cabs) << 32);
+  if (sq == 0) return r;
+  r.s_q16 = (W << 44) / sq;
+  // Photodiode values at t0 from the fitted phase.
+  const auto frac = static_cast<std::uint32_t>(static_cast<std::uint64_t>(r.phase_q32));
+  q30_t sn = 0, cs = 0;
+  sincos_bam(frac, sn, cs);
+  r.sin_h1_q30 = sn;
+  r.sin_h2_q30 = cs;
+  // Eq. 5: maximum (paper's +): P1 += S sin H1, P2 += S sin H2;
+  //        minimum (paper's -): P1 += S sin H2, P2 -= S sin H1.
+  const std::int64_t t1 = (r.s_q16 * sn) >> 30;
+  const std::int64_t t2 = (r.s_q16 * cs) >> 30;
+  if (r.direction < 0) {
+    r.p1_q16 = t1;
+    r.p2_q16 = t2;
+  } else {
+    r.p1_q16 = t2;
+    r.p2_q16 = -t1;
+  }
+  // Dither-free phase: + curvature * (H / (pi W))^2, H the half period in samples.
+  // r = H/(pi W): (H_q16 << 20) / W is Q.36; * 2^17 / pi_q29 gives Q.24.
+  const std::int64_t hw_q36 = (half_period_q16 << 20) / W;
+  const std::int64_t ratio_q24 = (hw_q36 << 17) / kPiQ29;
+  const std::int64_t f_q24 = (ratio_q24 * ratio_q24) >> 24;
+  r.dither_free_q32 = r.phase_q32 + ((r.curvature_q24 * f_q24) >> 16);
+  r.valid = true;
+  return r;
+}
+
+}  // namespace rlg::fw

@@ -1,0 +1,227 @@
+#include "rlg/fw/pipeline.hpp"
+
+#include "rlg/fw/fixed.hpp"
+
+namespace rlg::fw {
+
+namespace {
+
+constexpr std::uint32_t kRingMask = kRingSamples - 1;
+constexpr std::uint32_t kMomentStride = 32;  ///< every 32nd sample feeds the front-end fit
+
+std::uint32_t& status_for(PipelineState& st, std::uint64_t sample) {
+  const std::uint64_t period_index = sample / st.d.output_period_samples;
+  return st.status_slot[period_index % PipelineState::kStatusSlots];
+}
+
+void flag(PipelineState& st, std::uint64_t sample, std::uint32_t bits) { status_for(st, sample) |= bits; }
+
+void emit(PipelineState& st, const SyncOutput& o) {
+  const std::uint64_t period_index = o.instant / st.d.output_period_samples;  // period ends at `instant`
+  const std::uint32_t slot = static_cast<std::uint32_t>((period_index - 1) % PipelineState::kStatusSlots);
+  std::uint32_t status = st.status_slot[slot];
+  const std::uint32_t crossings = st.crossings_slot[slot];
+  st.status_slot[slot] = 0;
+  st.crossings_slot[slot] = 0;
+  if (o.first) return;  // the base instant: no record
+  if (o.from_counter) status |= status_bits::kNoTurnaroundSync;
+  OutputRecord r{st.sequence++, o.instant, o.x_q24, o.y_q16, o.z_q16, status, crossings};
+  if (st.on_record) st.on_record(st.record_context, r);
+}
+
+/// The raw counter's phase at sample n, counts Q.24.
+std::int64_t raw_counter_q24(const PipelineState& st, std::uint64_t n) {
+  const RingEntry& e = st.ring[n & kRingMask];
+  const std::int64_t count =
+      st.counter.count_x4 +
+      static_cast<std::int32_t>(static_cast<std::uint32_t>(e.count_lo) - static_cast<std::uint32_t>(st.counter.count_x4));
+  if (!st.cfg.interpolation || !st.fe.corr.valid) return count << 24;
+  std::int32_t s = 0, c = 0;
+  frontend_apply(st.fe.corr, e.ch1, e.ch2, s, c);
+  return anchored_phase_q32(count, atan2_bam(s, c)) >> 6;  // fringes Q.32 -> counts Q.24
+}
+
+void analyse(PipelineState& st, const PipelineState::Pending& p) {
+  const CrossingResult r =
+      crossing_analyse(st.weights, st.ring, kRingMask, p.centre, st.counter.count_x4, st.fe.corr, st.half_period_q16,
+                       p.direction, st.cfg.interpolation, st.scratch);
+  if (!r.valid) {
+    flag(st, p.centre, status_bits::kCrossingRejected);
+    return;
+  }
+  if (st.on_crossing) st.on_crossing(st.crossing_context, r);
+  // Dither half period from consecutive turnarounds (IIR, 1/32).
+  if (st.have_t0) {
+    const std::int64_t dt = r.t0_q16 - st.last_t0_q16;
+    const std::int64_t nominal = static_cast<std::int64_t>(st.d.half_period_samples_nominal) << 16;
+    if (dt > nominal / 2 && dt < nominal * 2) st.half_period_q16 += (dt - st.half_period_q16) >> 5;
+  }
+  const std::int64_t acc1_before = st.acc.acc1_q16;
+  const std::int64_t acc2_before = st.acc.acc2_q16;
+  accumulators_add(st.acc, r.p1_q16, r.p2_q16);
+  st.crossings_slot[(static_cast<std::uint64_t>(r.t0_q16 >> 16) / st.d.output_period_samples) %
+                    PipelineState::kStatusSlots]++;
+  auto out = [&st](const SyncOutput& o) { emit(st, o); };
+  if (st.cfg.sync == SyncMethod::Turnaround) {
+    // Half of this crossing's terms, matching the half of its error in the phase at t0.
+    sync_add(st.sync, SyncSample{r.t0_q16, r.dither_free_q32 >> 6, acc1_before + r.p1_q16 / 2, acc2_before + r.p2_q16 / 2},
+             out);
+  } else if (st.have_t0) {
+    // Midway between the previous turnaround and this one; the accumulators
+    // there hold all of the previous crossing's terms and none of this one's.
+    const std::int64_t mid = (st.last_t0_q16 + r.t0_q16) >> 1;
+    const std::uint64_t n = static_cast<std::uint64_t>((mid + (1 << 15)) >> 16);
+    if (n + kRingSamples > st.n_next) {
+      sync_add(st.sync, SyncSample{static_cast<std::int64_t>(n << 16), raw_counter_q24(st, n), acc1_before, acc2_before},
+               out);
+    }
+  }
+  st.last_t0_q16 = r.t0_q16;
+  st.have_t0 = true;
+}
+
+}  // namespace
+
+Status pipeline_init(PipelineState& st, const PipelineConfig& cfg, RecordCallback on_record, void* context) {
+  DerivedConfig d{};
+  const Status s = validate(cfg, d);
+  if (s != Status::Ok) return s;
+  st.cfg = cfg;
+  st.d = d;
+  for (auto& e : st.ring) e = RingEntry{0, 0, 0};
+  crossing_fit_init(st.weights, d.window_half_width);
+  frontend_init(st.fe, cfg.adc_bits);
+  st.counter = UpDownCounterState{};
+  trigger_init(st.trigger, cfg.hysteresis_counts);
+  st.acc = AccumulatorState{};
+  sync_init(st.sync, d.output_period_samples);
+  st.n_next = 0;
+  st.n_pending = 0;
+  st.last_t0_q16 = 0;
+  st.have_t0 = false;
+  st.half_period_q16 = static_cast<std::int64_t>(d.half_period_samples_nominal) << 16;
+  st.last_fire_sample = 0;
+  st.count_at_last_fire = 0;
+  st.prev_p1_half_q16 = st.prev_p2_half_q16 = 0;
+  st.prev_t0_for_mid_q16 = 0;
+  for (auto& v : st.status_slot) v = 0;
+  for (auto& v : st.crossings_slot) v = 0;
+  st.sequence = 0;
+  st.skips_seen = 0;
+  st.on_record = on_record;
+  st.record_context = context;
+  st.on_crossing = nullptr;
+  st.crossing_context = nullptr;
+  return Status::Ok;
+}
+
+Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t pairs, std::uint64_t first) {
+  if (pairs > kMaxBlockSamples) return Status::BlockTooLong;
+  if (pairs == 0) return Status::Ok;
+  // Block boundary: a gap or an overlap is flagged; overlapping samples are dropped.
+  if (first != st.n_next && st.n_next != 0) {
+    flag(st, first > st.n_next ? first : st.n_next, status_bits::kSampleGap);
+    if (first < st.n_next) {
+      const std::uint64_t skip = st.n_next - first;
+      if (skip >= pairs) return Status::Ok;
+      in += 2 * skip;
+      pairs -= static_cast<std::uint32_t>(skip);
+      first = st.n_next;
+    } else {
+      st.counter.primed = false;  // do not count across the gap
+      st.n_pending = 0;           // windows across the gap are lost
+    }
+  }
+  if (!st.counter.primed) {
+    st.counter.quadrant = counter_quadrant(in[0], in[1], st.fe.corr.thr1, st.fe.corr.thr2);
+    if (st.n_next == 0) st.counter.count_x4 = st.counter.quadrant;  // count = quadrant (mod 4) from the start
+    st.counter.primed = true;
+  }
+
+  // Per sample: counter, ring, trigger.
+  const std::int16_t t1 = st.fe.corr.thr1;
+  const std::int16_t t2 = st.fe.corr.thr2;
+  std::uint64_t n = first;
+  for (std::uint32_t i = 0; i < pairs; ++i, ++n) {
+    const std::int16_t x = in[2 * i];
+    const std::int16_t y = in[2 * i + 1];
+    counter_step(st.counter, counter_quadrant(x, y, t1, t2));
+    st.ring[n & kRingMask] = RingEntry{x, y, static_cast<std::int32_t>(static_cast<std::uint32_t>(st.counter.count_x4))};
+    const int fired = trigger_update(st.trigger, st.counter.count_x4, n);
+    if (fired != 0) {
+      st.last_fire_sample = n;
+      st.count_at_last_fire = st.counter.count_x4;
+      if (st.n_pending < 8) {
+        st.pending[st.n_pending++] = PipelineState::Pending{st.trigger.reported_sample, fired > 0 ? -1 : +1};
+      }
+    }
+  }
+  st.n_next = n;
+
+  // Clipping: any code at a rail in this block.
+  std::int32_t lo1 = INT16_MAX, hi1 = INT16_MIN, lo2 = INT16_MAX, hi2 = INT16_MIN;
+  for (std::uint32_t i = 0; i < pairs; ++i) {
+    const std::int32_t x = in[2 * i];
+    const std::int32_t y = in[2 * i + 1];
+    lo1 = x < lo1 ? x : lo1;
+    hi1 = x > hi1 ? x : hi1;
+    lo2 = y < lo2 ? y : lo2;
+    hi2 = y > hi2 ? y : hi2;
+  }
+  if (lo1 <= st.d.code_min || lo2 <= st.d.code_min || hi1 >= st.d.code_max || hi2 >= st.d.code_max) {
+    flag(st, first, status_bits::kAdcClip);
+  }
+  if (st.counter.skips != st.skips_seen) {
+    st.skips_seen = st.counter.skips;
+    flag(st, first, status_bits::kCounterSkip);
+  }
+
+  // Front-end moments: every 32nd sample of the stream.
+  for (std::uint64_t k = (first + kMomentStride - 1) / kMomentStride * kMomentStride; k < n; k += kMomentStride) {
+    const std::uint32_t i = static_cast<std::uint32_t>(k - first);
+    frontend_accumulate(st.fe, in[2 * i], in[2 * i + 1]);
+  }
+  frontend_step(st.fe);
+  if (!st.fe.corr.valid) flag(st, first, status_bits::kFrontEndNotReady);
+  if (st.fe.loss1) flag(st, first, status_bits::kSignalLossCh1);
+  if (st.fe.loss2) flag(st, first, status_bits::kSignalLossCh2);
+
+  // Crossing analyses whose windows (with room to re-centre) are complete.
+  const std::uint64_t W = st.d.window_half_width;
+  std::uint32_t kept = 0;
+  for (std::uint32_t k = 0; k < st.n_pending; ++k) {
+    const auto& p = st.pending[k];
+    if (p.centre + 2 * W < n) {
+      if (st.fe.corr.valid && p.centre >= 2 * W && p.centre + kRingSamples > n + 2 * W) analyse(st, p);
+    } else {
+      st.pending[kept++] = p;
+    }
+  }
+  st.n_pending = kept;
+
+  // Counter snapshots at output instants inside this block (for the fallback).
+  for (std::uint64_t t = (first + st.d.output_period_samples - 1) / st.d.output_period_samples *
+                         st.d.output_period_samples;
+       t < n; t += st.d.output_period_samples) {
+    if (t == 0) continue;
+    sync_snapshot(st.sync, CounterSnapshot{t, raw_counter_q24(st, t), st.acc.acc1_q16, st.acc.acc2_q16});
+  }
+
+  // No turnarounds for four half periods: the dither stopped, or the input is
+  // above the dither bias (the counter then runs one way).
+  const std::uint64_t timeout = 4ULL * st.d.half_period_samples_nominal;
+  if (n > timeout && n - st.last_fire_sample > timeout) {
+    const std::int64_t moved = st.counter.count_x4 - st.count_at_last_fire;
+    const bool running = moved > 256 || moved < -256;
+    flag(st, first, running ? status_bits::kAboveDitherBias : status_bits::kDitherStopped);
+  }
+  // Output instants that no turnaround completed within the timeout are made
+  // from the raw counter (start-up, dither stopped, input above the bias).
+  if (n > timeout) {
+    auto out = [&st](const SyncOutput& o) { emit(st, o); };
+    sync_expire(st.sync, n - timeout, out);
+  }
+  return Status::Ok;
+}
+
+}  // namespace rlg::fw
