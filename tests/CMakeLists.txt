@@ -1,4 +1,5 @@
 add_subdirectory(sim)
+add_subdirectory(firmware)
 if(RLG_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

@@ -14,6 +14,7 @@ const char* status_text(Status s) {
     case Status::WindowOutOfRange: return "window_half_width out of range [16, 1024] samples, or the window does not fit a half cycle";
     case Status::HysteresisOutOfRange: return "hysteresis_counts out of range [4, 64]";
     case Status::BlockTooLong: return "block longer than kMaxBlockSamples";
+    case Status::BoxcarOutOfRange: return "sync_boxcar out of range [1, 16], or longer than an output period";
   }
   return "unknown status";
 }
@@ -32,12 +33,14 @@ Status validate(const PipelineConfig& cfg, DerivedConfig& out) {
   if (period > 0xFFFFFFFFULL) return Status::OutputRateOutOfRange;
   if (cfg.adc_bits < 8 || cfg.adc_bits > 16) return Status::AdcBitsOutOfRange;
   std::uint32_t w = cfg.window_half_width;
-  if (w == 0) w = static_cast<std::uint32_t>((std::uint64_t{cfg.sample_rate_hz} * 128U + 500'000U) / 1'000'000U);
+  if (w == 0) w = static_cast<std::uint32_t>((std::uint64_t{cfg.sample_rate_hz} * 160U + 500'000U) / 1'000'000U);
   if (w < 16 || w > 1024 || 4 * std::uint64_t{w} > half || 2 * w + 1 > kRingSamples / 2) return Status::WindowOutOfRange;
   if (cfg.hysteresis_counts < 4 || cfg.hysteresis_counts > 64) return Status::HysteresisOutOfRange;
   out.output_period_samples = static_cast<std::uint32_t>(period);
   out.window_half_width = w;
   out.half_period_samples_nominal = static_cast<std::uint32_t>(half);
+  if (cfg.sync_boxcar < 1 || cfg.sync_boxcar > 16 || cfg.sync_boxcar * half > period) return Status::BoxcarOutOfRange;
+  out.boxcar = cfg.sync_boxcar;
   out.code_max = (1 << (cfg.adc_bits - 1)) - 1;
   out.code_min = -(1 << (cfg.adc_bits - 1));
   return Status::Ok;

@@ -8,42 +8,43 @@ void crossing_fit_init(CrossingFitWeights& fw, std::uint32_t half_width) {
   const int W = static_cast<int>(half_width);
   const int n = 2 * W + 1;
   fw.half_width = half_width;
-  // Normal matrix of the basis u^k, k = 0..4.
-  double M[5][5] = {};
+  constexpr int T = CrossingFitWeights::kTerms;
+  // Normal matrix of the basis u^k, k = 0..T-1.
+  double M[T][T] = {};
   for (int i = -W; i <= W; ++i) {
     const double u = static_cast<double>(i) / W;
-    double p[9];
+    double p[2 * T - 1];
     p[0] = 1;
-    for (int k = 1; k < 9; ++k) p[k] = p[k - 1] * u;
-    for (int r = 0; r < 5; ++r)
-      for (int c = 0; c < 5; ++c) M[r][c] += p[r + c];
+    for (int k = 1; k < 2 * T - 1; ++k) p[k] = p[k - 1] * u;
+    for (int r = 0; r < T; ++r)
+      for (int c = 0; c < T; ++c) M[r][c] += p[r + c];
   }
   // Invert by Gauss-Jordan.
-  double inv[5][5] = {};
-  for (int r = 0; r < 5; ++r) inv[r][r] = 1;
-  for (int c = 0; c < 5; ++c) {
+  double inv[T][T] = {};
+  for (int r = 0; r < T; ++r) inv[r][r] = 1;
+  for (int c = 0; c < T; ++c) {
     int piv = c;
-    for (int r = c + 1; r < 5; ++r)
+    for (int r = c + 1; r < T; ++r)
       if ((M[r][c] < 0 ? -M[r][c] : M[r][c]) > (M[piv][c] < 0 ? -M[piv][c] : M[piv][c])) piv = r;
-    for (int k = 0; k < 5; ++k) {
+    for (int k = 0; k < T; ++k) {
       double t = M[c][k]; M[c][k] = M[piv][k]; M[piv][k] = t;
       t = inv[c][k]; inv[c][k] = inv[piv][k]; inv[piv][k] = t;
     }
     const double d = M[c][c];
-    for (int k = 0; k < 5; ++k) { M[c][k] /= d; inv[c][k] /= d; }
-    for (int r = 0; r < 5; ++r) {
+    for (int k = 0; k < T; ++k) { M[c][k] /= d; inv[c][k] /= d; }
+    for (int r = 0; r < T; ++r) {
       if (r == c) continue;
       const double f = M[r][c];
-      for (int k = 0; k < 5; ++k) { M[r][k] -= f * M[c][k]; inv[r][k] -= f * inv[c][k]; }
+      for (int k = 0; k < T; ++k) { M[r][k] -= f * M[c][k]; inv[r][k] -= f * inv[c][k]; }
     }
   }
-  for (int k = 0; k < 5; ++k) {
+  for (int k = 0; k < T; ++k) {
     // Largest weight, then the shift that puts it just under 2^22.
     double mx = 0;
     for (int i = -W; i <= W; ++i) {
       const double u = static_cast<double>(i) / W;
       double p = 1, w = 0;
-      for (int j = 0; j < 5; ++j) { w += inv[k][j] * p; p *= u; }
+      for (int j = 0; j < T; ++j) { w += inv[k][j] * p; p *= u; }
       mx = (w < 0 ? -w : w) > mx ? (w < 0 ? -w : w) : mx;
     }
     int shift = 0;
@@ -53,7 +54,7 @@ void crossing_fit_init(CrossingFitWeights& fw, std::uint32_t half_width) {
     for (int i = -W; i <= W; ++i) {
       const double u = static_cast<double>(i) / W;
       double p = 1, w = 0;
-      for (int j = 0; j < 5; ++j) { w += inv[k][j] * p; p *= u; }
+      for (int j = 0; j < T; ++j) { w += inv[k][j] * p; p *= u; }
       const double v = w * scale;
       fw.w[k][i + W] = static_cast<std::int32_t>(v < 0 ? v - 0.5 : v + 0.5);
     }
@@ -73,8 +74,22 @@ namespace {
 
 constexpr std::int64_t kPiQ29 = 1686629713LL;  // pi * 2^29
 
+constexpr int kT = CrossingFitWeights::kTerms;
+
+/// p(u) = sum a_k u^k and its first two derivatives, u in Q.30, a in Q.24.
+void poly_eval(const std::int64_t* a, std::int64_t u, std::int64_t& v, std::int64_t& d1, std::int64_t& d2) {
+  v = a[kT - 1];
+  d1 = (kT - 1) * a[kT - 1];
+  d2 = (kT - 1) * (kT - 2) * a[kT - 1];
+  for (int k = kT - 2; k >= 0; --k) {
+    v = a[k] + ((v * u) >> 30);
+    if (k >= 1) d1 = k * a[k] + ((d1 * u) >> 30);
+    if (k >= 2) d2 = k * (k - 1) * a[k] + ((d2 * u) >> 30);
+  }
+}
+
 struct Fit {
-  std::int64_t a[5];  // fringes, Q.24, in u = (i - centre) / W
+  std::int64_t a[kT];  // fringes, Q.24, in u = (i - centre) / W
   std::int64_t u_q30; // vertex
   std::int64_t value_q24, curvature_q24;
 };
@@ -98,30 +113,26 @@ bool fit_window(const CrossingFitWeights& fw, const RingEntry* ring, std::uint32
     if (i == 0) centre_bam = b;
   }
   const std::int32_t ref = phase[W];
-  for (int k = 0; k < 5; ++k) {
+  for (int k = 0; k < kT; ++k) {
     std::int64_t acc = 0;
     for (int i = 0; i <= 2 * W; ++i) acc += static_cast<std::int64_t>(fw.w[k][i]) * (phase[i] - ref);
     f.a[k] = acc >> fw.shift[k];
   }
-  // Vertex: a1 + 2 a2 u + 3 a3 u^2 + 4 a4 u^3 = 0, Newton from -a1/(2 a2).
+  // Vertex: p'(u) = 0, Newton from -a1/(2 a2).
   if (f.a[2] == 0) return false;
   std::int64_t u = -(f.a[1] << 30) / (2 * f.a[2]);
+  std::int64_t v = 0, d1 = 0, d2 = 0;
   for (int it = 0; it < 3; ++it) {
     if (u > (1LL << 30) || u < -(1LL << 30)) return false;
-    const std::int64_t u2 = (u * u) >> 30;
-    const std::int64_t u3 = (u2 * u) >> 30;
-    const std::int64_t g = f.a[1] + ((2 * f.a[2] * u) >> 30) + ((3 * f.a[3] * u2) >> 30) + ((4 * f.a[4] * u3) >> 30);
-    const std::int64_t gp = 2 * f.a[2] + ((6 * f.a[3] * u) >> 30) + ((12 * f.a[4] * u2) >> 30);
-    if (gp == 0) return false;
-    u -= (g << 30) / gp;
+    poly_eval(f.a, u, v, d1, d2);
+    if (d2 == 0) return false;
+    u -= (d1 << 30) / d2;
   }
   if (u > (1LL << 29) || u < -(1LL << 29)) return false;  // vertex must lie in the inner half
-  const std::int64_t u2 = (u * u) >> 30;
-  const std::int64_t u3 = (u2 * u) >> 30;
-  const std::int64_t u4 = (u3 * u) >> 30;
+  poly_eval(f.a, u, v, d1, d2);
   f.u_q30 = u;
-  f.value_q24 = f.a[0] + ((f.a[1] * u) >> 30) + ((f.a[2] * u2) >> 30) + ((f.a[3] * u3) >> 30) + ((f.a[4] * u4) >> 30);
-  f.curvature_q24 = 2 * f.a[2] + ((6 * f.a[3] * u) >> 30) + ((12 * f.a[4] * u2) >> 30);
+  f.value_q24 = v;
+  f.curvature_q24 = d2;
   return true;
 }
 

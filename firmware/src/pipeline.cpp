@@ -7,7 +7,6 @@ namespace rlg::fw {
 namespace {
 
 constexpr std::uint32_t kRingMask = kRingSamples - 1;
-constexpr std::uint32_t kMomentStride = 32;  ///< every 32nd sample feeds the front-end fit
 
 std::uint32_t& status_for(PipelineState& st, std::uint64_t sample) {
   const std::uint64_t period_index = sample / st.d.output_period_samples;
@@ -50,11 +49,12 @@ void analyse(PipelineState& st, const PipelineState::Pending& p) {
     return;
   }
   if (st.on_crossing) st.on_crossing(st.crossing_context, r);
-  // Dither half period from consecutive turnarounds (IIR, 1/32).
-  if (st.have_t0) {
-    const std::int64_t dt = r.t0_q16 - st.last_t0_q16;
+  // Dither half period from whole periods (turnaround k to k-2: immune to the
+  // alternating spacing a large input rate gives), IIR with gain 1/32.
+  if (st.t0_count >= 2) {
+    const std::int64_t half = (r.t0_q16 - st.last2_t0_q16) / 2;
     const std::int64_t nominal = static_cast<std::int64_t>(st.d.half_period_samples_nominal) << 16;
-    if (dt > nominal / 2 && dt < nominal * 2) st.half_period_q16 += (dt - st.half_period_q16) >> 5;
+    if (half > nominal / 2 && half < nominal * 2) st.half_period_q16 += (half - st.half_period_q16) >> 5;
   }
   const std::int64_t acc1_before = st.acc.acc1_q16;
   const std::int64_t acc2_before = st.acc.acc2_q16;
@@ -76,7 +76,9 @@ void analyse(PipelineState& st, const PipelineState::Pending& p) {
                out);
     }
   }
+  st.last2_t0_q16 = st.last_t0_q16;
   st.last_t0_q16 = r.t0_q16;
+  st.t0_count = st.t0_count < 2 ? st.t0_count + 1 : 2;
   st.have_t0 = true;
 }
 
@@ -94,16 +96,16 @@ Status pipeline_init(PipelineState& st, const PipelineConfig& cfg, RecordCallbac
   st.counter = UpDownCounterState{};
   trigger_init(st.trigger, cfg.hysteresis_counts);
   st.acc = AccumulatorState{};
-  sync_init(st.sync, d.output_period_samples);
+  sync_init(st.sync, d.output_period_samples, d.boxcar);
   st.n_next = 0;
   st.n_pending = 0;
   st.last_t0_q16 = 0;
+  st.last2_t0_q16 = 0;
+  st.t0_count = 0;
   st.have_t0 = false;
   st.half_period_q16 = static_cast<std::int64_t>(d.half_period_samples_nominal) << 16;
   st.last_fire_sample = 0;
   st.count_at_last_fire = 0;
-  st.prev_p1_half_q16 = st.prev_p2_half_q16 = 0;
-  st.prev_t0_for_mid_q16 = 0;
   for (auto& v : st.status_slot) v = 0;
   for (auto& v : st.crossings_slot) v = 0;
   st.sequence = 0;
@@ -176,28 +178,32 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
     flag(st, first, status_bits::kCounterSkip);
   }
 
-  // Front-end moments: every 32nd sample of the stream.
-  for (std::uint64_t k = (first + kMomentStride - 1) / kMomentStride * kMomentStride; k < n; k += kMomentStride) {
-    const std::uint32_t i = static_cast<std::uint32_t>(k - first);
-    frontend_accumulate(st.fe, in[2 * i], in[2 * i + 1]);
-  }
-  frontend_step(st.fe);
-  if (!st.fe.corr.valid) flag(st, first, status_bits::kFrontEndNotReady);
-  if (st.fe.loss1) flag(st, first, status_bits::kSignalLossCh1);
-  if (st.fe.loss2) flag(st, first, status_bits::kSignalLossCh2);
-
   // Crossing analyses whose windows (with room to re-centre) are complete.
+  // The front end learns from the same windows: near a turnaround the beat is
+  // slow, so the photodiode bandwidth (and any difference between the two
+  // channels' bandwidths) does not distort the ellipse there.
   const std::uint64_t W = st.d.window_half_width;
+  const std::uint64_t moment_step = W >= 64 ? W / 64 : 1;
   std::uint32_t kept = 0;
   for (std::uint32_t k = 0; k < st.n_pending; ++k) {
     const auto& p = st.pending[k];
     if (p.centre + 2 * W < n) {
-      if (st.fe.corr.valid && p.centre >= 2 * W && p.centre + kRingSamples > n + 2 * W) analyse(st, p);
+      if (p.centre >= 2 * W && p.centre + kRingSamples > n + 2 * W) {
+        for (std::uint64_t j = p.centre - W / 2; j <= p.centre + W / 2; j += moment_step) {
+          const RingEntry& e = st.ring[j & kRingMask];
+          frontend_accumulate(st.fe, e.ch1, e.ch2);
+          frontend_step(st.fe);
+        }
+        if (st.fe.corr.valid) analyse(st, p);
+      }
     } else {
       st.pending[kept++] = p;
     }
   }
   st.n_pending = kept;
+  if (!st.fe.corr.valid) flag(st, first, status_bits::kFrontEndNotReady);
+  if (st.fe.loss1) flag(st, first, status_bits::kSignalLossCh1);
+  if (st.fe.loss2) flag(st, first, status_bits::kSignalLossCh2);
 
   // Counter snapshots at output instants inside this block (for the fallback).
   for (std::uint64_t t = (first + st.d.output_period_samples - 1) / st.d.output_period_samples *
@@ -215,11 +221,13 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
     const bool running = moved > 256 || moved < -256;
     flag(st, first, running ? status_bits::kAboveDitherBias : status_bits::kDitherStopped);
   }
-  // Output instants that no turnaround completed within the timeout are made
-  // from the raw counter (start-up, dither stopped, input above the bias).
-  if (n > timeout) {
+  // Output instants that no turnaround completed in time are made from the
+  // raw counter (start-up, dither stopped, input above the bias). "In time"
+  // allows for the boxcar's lag of (M + 1) / 2 half periods.
+  const std::uint64_t lag = timeout + (st.d.boxcar + 1) * st.d.half_period_samples_nominal + 2 * W + kMaxBlockSamples;
+  if (n > lag) {
     auto out = [&st](const SyncOutput& o) { emit(st, o); };
-    sync_expire(st.sync, n - timeout, out);
+    sync_expire(st.sync, n - lag, out);
   }
   return Status::Ok;
 }

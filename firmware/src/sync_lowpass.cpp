@@ -2,10 +2,11 @@
 
 namespace rlg::fw {
 
-void sync_init(SyncLowpassState& st, std::uint32_t period_samples) {
+void sync_init(SyncLowpassState& st, std::uint32_t period_samples, std::uint32_t boxcar) {
   st = SyncLowpassState{};
   st.period = period_samples;
   st.next_out = period_samples;
+  st.box_len = boxcar < 1 ? 1 : (boxcar > SyncLowpassState::kMaxBoxcar ? SyncLowpassState::kMaxBoxcar : boxcar);
 }
 
 void sync_snapshot(SyncLowpassState& st, const CounterSnapshot& snap) {

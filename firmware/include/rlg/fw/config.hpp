@@ -28,9 +28,10 @@ struct PipelineConfig {
   std::uint32_t dither_frequency_mhz = 359'000; ///< nominal dither frequency in milli-Hz, [50, 2000] Hz
   std::uint32_t output_rate_mhz = 1'000;        ///< output records per 1000 s (1000 = 1 Hz), [1, 1e6]
   std::uint8_t adc_bits = 14;                   ///< [8, 16]
-  std::uint16_t window_half_width = 0;          ///< crossing window half width in samples; 0 = 128 us worth (256 at 2 MHz)
+  std::uint16_t window_half_width = 0;          ///< crossing window half width in samples; 0 = 160 us worth (320 at 2 MHz)
   std::uint16_t hysteresis_counts = 8;          ///< turnaround trigger hysteresis, counts (1/4 fringe), [4, 64]
   bool interpolation = true;                    ///< sub-count phase interpolation of the counter
+  std::uint8_t sync_boxcar = 1;                 ///< sync low-pass: boxcar over this many turnarounds, [1, 16]
   SyncMethod sync = SyncMethod::Turnaround;
 };
 
@@ -39,6 +40,7 @@ struct DerivedConfig {
   std::uint32_t output_period_samples;
   std::uint32_t window_half_width;
   std::uint32_t half_period_samples_nominal;  ///< fs / (2 f_d), rounded
+  std::uint32_t boxcar;                       ///< sync low-pass length in turnarounds
   std::int32_t code_min;
   std::int32_t code_max;
 };

@@ -1,9 +1,11 @@
 // Stage 3 of Fig. 1: the per-crossing error terms.
 //
 // On a window of 2W+1 samples around a turnaround the corrected phase
-// psi_H1(t) is fitted by least squares with a quartic in u = (i - centre)/W
-// (integer weights precomputed at start-up, so the fit is five dot
-// products). From the fit:
+// psi_H1(t) is fitted by least squares with a polynomial of degree 6 in
+// u = (i - centre)/W (integer weights precomputed at start-up, so the fit is
+// seven dot products; degree 6 because a harmonic dither's u^6 term would
+// otherwise bias the curvature by 1e-5, 4 mrad of dither-free angle). From
+// the fit:
 //   - the zero-rate instant t0 (vertex, Newton on the derivative),
 //   - psi'' there (the curvature), and S = sqrt(2 pi / |psi''|) in samples,
 //   - the photodiode values sin psi_H1 and sin psi_H2 = cos psi_H1 there,
@@ -31,9 +33,9 @@ struct RingEntry {
   std::int32_t count_lo;
 };
 
-/// Least-squares weights of the quartic fit: a_k = (sum_i w[k][i] phi_i) >> shift[k].
+/// Least-squares weights of the polynomial fit: a_k = (sum_i w[k][i] phi_i) >> shift[k].
 struct CrossingFitWeights {
-  static constexpr int kTerms = 5;
+  static constexpr int kTerms = 7;  ///< u^0 .. u^6
   static constexpr std::uint32_t kMaxPoints = 2 * 1024 + 1;
   std::int32_t w[kTerms][kMaxPoints];
   int shift[kTerms];

@@ -37,8 +37,8 @@ constexpr std::int32_t sat32(std::int64_t v) {
 /// (0, 0) returns 0.
 bam_t atan2_bam(std::int32_t y, std::int32_t x);
 
-/// sin and cos of a binary angle in q30, max error 2e-9 (Taylor polynomials
-/// on the octant).
+/// sin and cos of a binary angle in q30, max error 5e-9 (Taylor polynomials
+/// on the octant, q30 rounding).
 void sincos_bam(bam_t angle, q30_t& s, q30_t& c);
 
 /// floor(sqrt(v)) for v >= 0.

@@ -7,11 +7,13 @@
 // Model: ch1 = o1 + A1 sin(psi), ch2 = o2 + A2 cos(psi + eps). Corrected:
 //   s = (ch1 - o1)/A1 = sin psi,  c = ((ch2 - o2)/A2 + s sin eps)/cos eps = cos psi.
 //
-// Moments of every 32nd sample are summed in int64 over sub-blocks of 1024
-// points (|x|^4 <= 2^52 for 14-bit codes: sums < 2^62), folded into double
-// and solved every 16384 points (0.26 s at 2 MHz). The solve is not on the
-// per-sample path; it uses only IEEE double arithmetic (no libm but sqrt),
-// so host and target agree bit for bit.
+// The pipeline feeds it 65 points from the middle of every crossing window
+// (where the beat is slow, so photodiode bandwidth does not distort the
+// ellipse). Moments are summed in int64 over sub-blocks of 1024 points
+// (|x|^4 <= 2^52 for 14-bit codes: sums < 2^62), folded into double and
+// solved every 16384 points (0.35 s at 718 crossings/s). The solve is not on
+// the per-sample path; it uses only IEEE double arithmetic (sqrt is IEEE
+// exact), so host and target agree bit for bit.
 #pragma once
 
 #include <cstdint>

@@ -46,13 +46,13 @@ struct PipelineState {
   };
   Pending pending[8];
   std::uint32_t n_pending;
-  std::int64_t last_t0_q16;
+  std::int64_t last_t0_q16;             ///< the previous turnaround's zero-rate instant
+  std::int64_t last2_t0_q16;            ///< the one before
+  std::uint32_t t0_count;               ///< turnarounds analysed (saturates at 2)
   bool have_t0;
   std::int64_t half_period_q16;         ///< measured dither half period (IIR), samples Q.16
   std::uint64_t last_fire_sample;       ///< last time the turnaround trigger fired
   std::int64_t count_at_last_fire;
-  std::int64_t prev_p1_half_q16, prev_p2_half_q16;  ///< midway method bookkeeping
-  std::int64_t prev_t0_for_mid_q16;
 
   static constexpr std::uint32_t kStatusSlots = 16;
   std::uint32_t status_slot[kStatusSlots];     ///< status bits per output period (index mod 16)

@@ -18,6 +18,7 @@ enum class Status : std::uint8_t {
   WindowOutOfRange,          ///< crossing window half width not in [16, 1024] samples
   HysteresisOutOfRange,      ///< turnaround hysteresis not in [4, 64] counts
   BlockTooLong,              ///< a block longer than kMaxBlockSamples was passed
+  BoxcarOutOfRange,          ///< sync_boxcar not in [1, 16] or longer than an output period
 };
 
 const char* status_text(Status s);

@@ -2,8 +2,11 @@
 //
 // The counter (as its dither-free angle) and acc1/acc2 are sampled at the
 // same instants, the turnarounds (or, for comparison, midway between them),
-// and all three pass through the same filter: linear interpolation onto the
-// output instants, then differencing into per-period increments. The same
+// and all three pass through the same filter: a boxcar mean over the last M
+// samples (times and values alike, so a linear trend passes unchanged and
+// white noise of the turnaround estimates drops by sqrt(M)), linear
+// interpolation onto the output instants, then differencing into per-period
+// increments. The same
 // filter at the same instants gives X, Y and Z the same delay, which is what
 // keeps them synchronous (the paper's point). A crossing's own lock-in error
 // is half in the phase at its turnaround (the step is odd about t0), so the
@@ -37,6 +40,10 @@ struct CounterSnapshot {
 
 struct SyncLowpassState {
   static constexpr int kSnapshots = 16;
+  static constexpr std::uint32_t kMaxBoxcar = 16;
+  SyncSample box[kMaxBoxcar]{};        ///< the last M raw sync samples
+  std::uint32_t box_len = 1, box_count = 0, box_head = 0;
+  std::int64_t sum_t = 0, sum_x = 0, sum_y = 0, sum_z = 0;
   SyncSample prev{};
   bool have_prev = false;
   std::uint64_t next_out = 0;          ///< sample index of the next output instant
@@ -55,7 +62,8 @@ struct SyncOutput {
   bool first;                         ///< base instant: no record
 };
 
-void sync_init(SyncLowpassState& st, std::uint32_t period_samples);
+/// `boxcar` M in [1, kMaxBoxcar].
+void sync_init(SyncLowpassState& st, std::uint32_t period_samples, std::uint32_t boxcar);
 
 /// Add a sync sample; calls `out` for every output instant it completes.
 template <typename F>
@@ -92,7 +100,26 @@ inline void sync_drop_old(SyncLowpassState& st) {
 }  // namespace detail
 
 template <typename F>
-void sync_add(SyncLowpassState& st, const SyncSample& s, F&& out) {
+void sync_add(SyncLowpassState& st, const SyncSample& raw, F&& out) {
+  // Boxcar over the last M samples.
+  if (st.box_count == st.box_len) {
+    const SyncSample& old = st.box[st.box_head];
+    st.sum_t -= old.t_q16;
+    st.sum_x -= old.x_q24;
+    st.sum_y -= old.y_q16;
+    st.sum_z -= old.z_q16;
+  } else {
+    ++st.box_count;
+  }
+  st.box[st.box_head] = raw;
+  st.box_head = (st.box_head + 1) % st.box_len;
+  st.sum_t += raw.t_q16;
+  st.sum_x += raw.x_q24;
+  st.sum_y += raw.y_q16;
+  st.sum_z += raw.z_q16;
+  if (st.box_count < st.box_len) return;
+  const auto m = static_cast<std::int64_t>(st.box_len);
+  const SyncSample s{st.sum_t / m, st.sum_x / m, st.sum_y / m, st.sum_z / m};
   if (st.have_prev) {
     const std::int64_t ta = st.prev.t_q16;
     const std::int64_t tb = s.t_q16;
@@ -125,6 +152,9 @@ void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out) {
     out(detail::sync_emit(st, st.next_out, c.x_q24, c.y_q16, c.z_q16, true));
     // A later sync sample must not interpolate across the gap.
     st.have_prev = false;
+    st.box_count = 0;
+    st.box_head = 0;
+    st.sum_t = st.sum_x = st.sum_y = st.sum_z = 0;
   }
   detail::sync_drop_old(st);
 }

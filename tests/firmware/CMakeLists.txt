@@ -1,0 +1,18 @@
+# Firmware tests: one file per Fig. 1 stage, plus the pipeline against the
+# simulator's truth.
+function(rlg_fw_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE rlg::firmware GTest::gtest_main ${ARGN})
+  rlg_project_options(${name})
+  target_compile_options(${name} PRIVATE -Wno-conversion -Wno-double-promotion -Wno-old-style-cast)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+rlg_fw_test(test_fixed)
+rlg_fw_test(test_config)
+rlg_fw_test(test_updown_counter)
+rlg_fw_test(test_crossing_detect)
+rlg_fw_test(test_frontend_filter)
+rlg_fw_test(test_crossing_error)
+rlg_fw_test(test_sync_lowpass)
+rlg_fw_test(test_pipeline_vs_truth rlg::sim)

@@ -1,0 +1,50 @@
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+
+#include "rlg/fw/config.hpp"
+
+using namespace rlg::fw;
+
+TEST(Config, DefaultsAreValidAndDerive) {
+  PipelineConfig c;
+  DerivedConfig d{};
+  ASSERT_EQ(validate(c, d), Status::Ok);
+  EXPECT_EQ(d.output_period_samples, 2'000'000u);
+  EXPECT_EQ(d.window_half_width, 320u);
+  EXPECT_EQ(d.half_period_samples_nominal, 2786u);  // 2 MHz / 718 Hz
+  EXPECT_EQ(d.code_max, 8191);
+  EXPECT_EQ(d.code_min, -8192);
+  c.output_rate_mhz = 100'000;  // 100 Hz
+  ASSERT_EQ(validate(c, d), Status::Ok);
+  EXPECT_EQ(d.output_period_samples, 20'000u);
+  c.output_rate_mhz = 1'000'000;  // 1 kHz
+  ASSERT_EQ(validate(c, d), Status::Ok);
+  EXPECT_EQ(d.output_period_samples, 2'000u);
+}
+
+TEST(Config, EachInvalidFieldIsRefusedWithItsReason) {
+  DerivedConfig d{};
+  auto with = [](auto f) {
+    PipelineConfig c;
+    f(c);
+    return c;
+  };
+  EXPECT_EQ(validate(with([](auto& c) { c.sample_rate_hz = 50'000; }), d), Status::SampleRateOutOfRange);
+  EXPECT_EQ(validate(with([](auto& c) { c.dither_frequency_mhz = 10'000; }), d), Status::DitherFrequencyOutOfRange);
+  EXPECT_EQ(validate(with([](auto& c) { c.sample_rate_hz = 200'000; c.dither_frequency_mhz = 1'000'000; }), d),
+            Status::DitherTooFastForSampleRate);
+  EXPECT_EQ(validate(with([](auto& c) { c.output_rate_mhz = 0; }), d), Status::OutputRateOutOfRange);
+  EXPECT_EQ(validate(with([](auto& c) { c.output_rate_mhz = 3'000'000; }), d), Status::OutputRateOutOfRange);
+  EXPECT_EQ(validate(with([](auto& c) { c.output_rate_mhz = 7; }), d), Status::OutputPeriodNotWhole);
+  EXPECT_EQ(validate(with([](auto& c) { c.adc_bits = 18; }), d), Status::AdcBitsOutOfRange);
+  EXPECT_EQ(validate(with([](auto& c) { c.window_half_width = 8; }), d), Status::WindowOutOfRange);
+  EXPECT_EQ(validate(with([](auto& c) { c.window_half_width = 1000; }), d), Status::WindowOutOfRange);  // > quarter half cycle
+  EXPECT_EQ(validate(with([](auto& c) { c.hysteresis_counts = 2; }), d), Status::HysteresisOutOfRange);
+  EXPECT_EQ(validate(with([](auto& c) { c.sync_boxcar = 0; }), d), Status::BoxcarOutOfRange);
+  EXPECT_EQ(validate(with([](auto& c) { c.sync_boxcar = 2; c.output_rate_mhz = 1'000'000; }), d), Status::BoxcarOutOfRange);
+  std::set<std::string> texts;
+  for (int s = 0; s <= static_cast<int>(Status::BoxcarOutOfRange); ++s) texts.insert(status_text(static_cast<Status>(s)));
+  EXPECT_EQ(texts.size(), static_cast<std::size_t>(Status::BoxcarOutOfRange) + 1);  // every reason has its own text
+}

@@ -1,0 +1,67 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "rlg/fw/sync_lowpass.hpp"
+
+using namespace rlg::fw;
+
+TEST(SyncLowpass, SameBoxcarAndInterpolationForXYZGiveExactIncrementsOfALinearSignal) {
+  SyncLowpassState st;
+  sync_init(st, 1000, 4);
+  std::vector<SyncOutput> outs;
+  // Samples every 139.325 samples of a linear signal: X = 3 counts/period, Y = Z = same shape.
+  for (int k = 0; k < 500; ++k) {
+    const double t = 17.0 + 139.325 * k;
+    const auto tq = static_cast<std::int64_t>(t * 65536.0);
+    const std::int64_t x = static_cast<std::int64_t>(t / 1000.0 * 3.0 * 16777216.0);
+    sync_add(st, SyncSample{tq, x, x / 256, x / 256}, [&](const SyncOutput& o) { outs.push_back(o); });
+  }
+  ASSERT_GE(outs.size(), 60u);
+  EXPECT_TRUE(outs[0].first);
+  for (std::size_t i = 1; i < outs.size(); ++i) {
+    EXPECT_FALSE(outs[i].from_counter);
+    EXPECT_EQ(outs[i].instant, outs[i - 1].instant + 1000);
+    EXPECT_NEAR(outs[i].x_q24 / 16777216.0, 3.0, 1e-6);
+    EXPECT_EQ(outs[i].y_q16, outs[i].z_q16);                 // same filter, same result
+    EXPECT_NEAR(outs[i].y_q16 * 256.0, outs[i].x_q24, 300.0);  // and the same delay as X
+  }
+}
+
+TEST(SyncLowpass, FallsBackToCounterSnapshotsWhenNoSamplesCome) {
+  SyncLowpassState st;
+  sync_init(st, 1000, 1);
+  std::vector<SyncOutput> outs;
+  for (std::uint64_t n = 1000; n <= 5000; n += 1000) {
+    sync_snapshot(st, CounterSnapshot{n, static_cast<std::int64_t>(n) << 24, 0, 0});
+  }
+  sync_expire(st, 4500, [&](const SyncOutput& o) { outs.push_back(o); });
+  ASSERT_EQ(outs.size(), 4u);  // instants 1000..4000
+  for (std::size_t i = 1; i < outs.size(); ++i) {
+    EXPECT_TRUE(outs[i].from_counter);
+    EXPECT_EQ(outs[i].x_q24, 1000LL << 24);
+  }
+  EXPECT_EQ(st.next_out, 5000u);
+}
+
+TEST(SyncLowpass, BoxcarCutsWhiteNoiseBySqrtM) {
+  auto run = [](std::uint32_t m) {
+    SyncLowpassState st;
+    sync_init(st, 13930, m);
+    std::uint64_t seed = 12345;
+    double s2 = 0;
+    int n = 0;
+    for (int k = 0; k < 20000; ++k) {
+      seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+      const double noise = (static_cast<double>(seed >> 11) * 0x1.0p-53 - 0.5) * 0.1;  // counts, uniform
+      const auto t = static_cast<std::int64_t>(1393.0 * k * 65536.0);
+      sync_add(st, SyncSample{t, static_cast<std::int64_t>(noise * 16777216.0), 0, 0}, [&](const SyncOutput& o) {
+        if (!o.first) { s2 += std::pow(o.x_q24 / 16777216.0, 2); ++n; }
+      });
+    }
+    return std::sqrt(s2 / n);
+  };
+  const double r1 = run(1), r8 = run(8);
+  EXPECT_NEAR(r1 / r8, std::sqrt(8.0), 0.5);
+}
