@@ -39,7 +39,9 @@ Status validate(const PipelineConfig& cfg, DerivedConfig& out) {
   out.output_period_samples = static_cast<std::uint32_t>(period);
   out.window_half_width = w;
   out.half_period_samples_nominal = static_cast<std::uint32_t>(half);
-  if (cfg.sync_boxcar < 1 || cfg.sync_boxcar > 16 || cfg.sync_boxcar * half > period) return Status::BoxcarOutOfRange;
+  if (cfg.sync_boxcar < 1 || cfg.sync_boxcar > 16 || (cfg.sync_boxcar > 1 && cfg.sync_boxcar * half > period)) {
+    return Status::BoxcarOutOfRange;
+  }
   out.boxcar = cfg.sync_boxcar;
   out.code_max = (1 << (cfg.adc_bits - 1)) - 1;
   out.code_min = -(1 << (cfg.adc_bits - 1));
