@@ -110,6 +110,10 @@ Status pipeline_init(PipelineState& st, const PipelineConfig& cfg, RecordCallbac
   for (auto& v : st.crossings_slot) v = 0;
   st.sequence = 0;
   st.skips_seen = 0;
+  st.span_lo1 = st.span_lo2 = INT32_MAX;
+  st.span_hi1 = st.span_hi2 = INT32_MIN;
+  st.span_samples = 0;
+  st.loss1 = st.loss2 = false;
   st.on_record = on_record;
   st.record_context = context;
   st.on_crossing = nullptr;
@@ -173,6 +177,21 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
   if (lo1 <= st.d.code_min || lo2 <= st.d.code_min || hi1 >= st.d.code_max || hi2 >= st.d.code_max) {
     flag(st, first, status_bits::kAdcClip);
   }
+  // Signal monitor: a channel whose range over a half period stays under
+  // 2 x 5 % of full scale has lost its photodiode signal.
+  st.span_lo1 = lo1 < st.span_lo1 ? lo1 : st.span_lo1;
+  st.span_hi1 = hi1 > st.span_hi1 ? hi1 : st.span_hi1;
+  st.span_lo2 = lo2 < st.span_lo2 ? lo2 : st.span_lo2;
+  st.span_hi2 = hi2 > st.span_hi2 ? hi2 : st.span_hi2;
+  st.span_samples += pairs;
+  if (st.span_samples >= st.d.half_period_samples_nominal) {
+    const std::int32_t min_range = 2 * st.fe.loss_threshold_codes;
+    st.loss1 = st.span_hi1 - st.span_lo1 < min_range;
+    st.loss2 = st.span_hi2 - st.span_lo2 < min_range;
+    st.span_lo1 = st.span_lo2 = INT32_MAX;
+    st.span_hi1 = st.span_hi2 = INT32_MIN;
+    st.span_samples = 0;
+  }
   if (st.counter.skips != st.skips_seen) {
     st.skips_seen = st.counter.skips;
     flag(st, first, status_bits::kCounterSkip);
@@ -202,8 +221,8 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
   }
   st.n_pending = kept;
   if (!st.fe.corr.valid) flag(st, first, status_bits::kFrontEndNotReady);
-  if (st.fe.loss1) flag(st, first, status_bits::kSignalLossCh1);
-  if (st.fe.loss2) flag(st, first, status_bits::kSignalLossCh2);
+  if (st.loss1 || st.fe.loss1) flag(st, first, status_bits::kSignalLossCh1);
+  if (st.loss2 || st.fe.loss2) flag(st, first, status_bits::kSignalLossCh2);
 
   // Counter snapshots at output instants inside this block (for the fallback).
   for (std::uint64_t t = (first + st.d.output_period_samples - 1) / st.d.output_period_samples *

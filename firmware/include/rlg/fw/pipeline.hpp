@@ -59,6 +59,11 @@ struct PipelineState {
   std::uint32_t crossings_slot[kStatusSlots];
   std::uint32_t sequence;
   std::uint32_t skips_seen;
+  /// Signal monitor: each channel's code range over spans of one dither half
+  /// period (a beat sweeps every phase in that time, if there is a signal).
+  std::int32_t span_lo1, span_hi1, span_lo2, span_hi2;
+  std::uint64_t span_samples;
+  bool loss1, loss2;
 
   RecordCallback on_record;
   void* record_context;

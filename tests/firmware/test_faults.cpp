@@ -1,0 +1,121 @@
+// Each fault condition is provoked in the simulator and shows up in the
+// status word, with no crash and no lost record (sequence numbers continuous).
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <vector>
+
+#include "fw_sim_harness.hpp"
+#include "rlg/sim/scenario.hpp"
+
+using namespace rlg;
+namespace sb = rlg::fw::status_bits;
+
+namespace {
+
+sim::Scenario paper(double d) {
+  sim::Scenario s = sim::load_scenario("paper");
+  s.duration_s = d;
+  return s;
+}
+
+/// Records are numbered 0, 1, 2, ... and there are at least `min_count`.
+void expect_continuous(const std::vector<fw::OutputRecord>& r, std::size_t min_count) {
+  ASSERT_GE(r.size(), min_count);
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    EXPECT_EQ(r[i].sequence, i);
+    if (i > 0) {
+      EXPECT_EQ(r[i].end_sample, r[i - 1].end_sample + 2000000u);
+    }
+  }
+}
+
+std::uint32_t all_status(const std::vector<fw::OutputRecord>& r, std::size_t from = 1) {
+  std::uint32_t s = 0;
+  for (std::size_t i = from; i < r.size(); ++i) s |= r[i].status;
+  return s;
+}
+
+}  // namespace
+
+TEST(Faults, CleanRunHasNoFlags) {
+  const sim::Scenario s = paper(6);
+  const auto h = test::run_firmware(s, test::config_for(s));
+  expect_continuous(h.records, 4);
+  for (const auto& r : h.records) EXPECT_EQ(r.status, 0u) << r.sequence;
+}
+
+TEST(Faults, AdcClippingIsFlagged) {
+  sim::Scenario s = paper(6);
+  s.ch1.amplitude_v = 1.15;  // beyond the +-1 V range
+  const auto h = test::run_firmware(s, test::config_for(s));
+  expect_continuous(h.records, 4);
+  for (const auto& r : h.records) EXPECT_TRUE(r.status & sb::kAdcClip) << r.sequence;
+}
+
+TEST(Faults, LostPhotodiodeSignalIsFlagged) {
+  sim::Scenario s = paper(6);
+  s.ch2.amplitude_v = 0.0;
+  const auto h = test::run_firmware(s, test::config_for(s));
+  expect_continuous(h.records, 3);
+  const std::uint32_t st = all_status(h.records, 0);
+  EXPECT_TRUE(st & sb::kSignalLossCh2);
+  EXPECT_FALSE(st & sb::kSignalLossCh1);
+  EXPECT_TRUE(st & sb::kFrontEndNotReady);
+}
+
+TEST(Faults, StoppedDitherIsFlaggedAndRecordsContinue) {
+  sim::Scenario s = paper(6);
+  s.dither_peak_beat_hz = 0.0;
+  s.noise_injection_percent = 0.0;
+  const auto h = test::run_firmware(s, test::config_for(s));
+  expect_continuous(h.records, 3);
+  for (const auto& r : h.records) {
+    EXPECT_TRUE(r.status & sb::kDitherStopped) << r.sequence;
+    EXPECT_TRUE(r.status & sb::kNoTurnaroundSync) << r.sequence;
+    EXPECT_FALSE(r.status & sb::kAboveDitherBias) << r.sequence;
+  }
+}
+
+TEST(Faults, InputAboveTheDitherBiasIsFlagged) {
+  sim::Scenario s = paper(6);
+  s.input_kind = sim::InputKind::Constant;
+  s.constant_rate_deg_per_h = sim::rad_per_s_to_deg_per_h(1.3 * 150e3 / sim::derive(s).scale_factor_fringes_per_rad);
+  const auto h = test::run_firmware(s, test::config_for(s));
+  expect_continuous(h.records, 3);
+  for (const auto& r : h.records) {
+    EXPECT_TRUE(r.status & sb::kAboveDitherBias) << r.sequence;
+    EXPECT_FALSE(r.status & sb::kDitherStopped) << r.sequence;
+  }
+  // Even so the counter follows the input: 1.3 x 150 kHz of beat is 780,000 counts per second.
+  for (const auto& r : h.records) EXPECT_NEAR(r.x_q24 / 16777216.0, 4 * 1.3 * 150e3, 2e3) << r.sequence;
+}
+
+TEST(Faults, MissingAndRepeatedBlocksAreFlaggedInTheirRecordOnly) {
+  const sim::Scenario s = paper(7);
+  sim::Simulator simulator(s);
+  auto st = std::make_unique<fw::PipelineState>();
+  std::vector<fw::OutputRecord> recs;
+  ASSERT_EQ(fw::pipeline_init(*st, test::config_for(s), [](void* c, const fw::OutputRecord& r) {
+              static_cast<std::vector<fw::OutputRecord>*>(c)->push_back(r);
+            }, &recs), fw::Status::Ok);
+  std::vector<std::int16_t> buf(2 * 1000);
+  std::uint64_t n = 0;
+  const std::uint64_t gap_at = 2'500'000, repeat_at = 4'500'000;
+  while (n < 14'000'000) {
+    simulator.generate(buf);
+    if (n == gap_at) {  // this block is lost
+      n += 1000;
+      continue;
+    }
+    fw::pipeline_process(*st, buf.data(), 1000, n);
+    if (n == repeat_at) fw::pipeline_process(*st, buf.data(), 1000, n);  // delivered twice
+    n += 1000;
+  }
+  expect_continuous(recs, 5);
+  for (const auto& r : recs) {
+    const bool gap_here = (r.end_sample > gap_at && r.end_sample - 2'000'000 <= gap_at) ||
+                          (r.end_sample > repeat_at && r.end_sample - 2'000'000 <= repeat_at);
+    EXPECT_EQ((r.status & sb::kSampleGap) != 0, gap_here) << r.sequence;
+  }
+}
