@@ -24,6 +24,7 @@ find_package(fmt 9 REQUIRED)
 
 add_subdirectory(firmware)
 add_subdirectory(sim)
+add_subdirectory(hal)
 add_subdirectory(host_tools)
 
 if(RLG_BUILD_TESTS)

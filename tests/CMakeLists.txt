@@ -1,5 +1,6 @@
 add_subdirectory(sim)
 add_subdirectory(firmware)
+add_subdirectory(hal)
 if(RLG_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

@@ -10,64 +10,8 @@
 namespace rlg::sim {
 
 namespace {
-constexpr const char* kFormat = "int16le-interleaved";
-
-template <typename T>
-T need(const nlohmann::json& j, const char* key, const std::filesystem::path& file) {
-  if (!j.contains(key)) throw CaptureError(fmt::format("{}: sidecar field \"{}\" is missing", file.string(), key));
-  try {
-    return j.at(key).get<T>();
-  } catch (const nlohmann::json::exception&) {
-    throw CaptureError(fmt::format("{}: sidecar field \"{}\" has the wrong type", file.string(), key));
-  }
-}
+constexpr const char* kFormat = "int16le-interleaved";  // hal/replay/capture_format.hpp reads it
 }  // namespace
-
-CaptureInfo read_capture_info(const std::filesystem::path& sidecar_path) {
-  std::ifstream in(sidecar_path);
-  if (!in) throw CaptureError(fmt::format("{}: cannot open the capture sidecar", sidecar_path.string()));
-  CaptureInfo info;
-  try {
-    info.sidecar = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw CaptureError(fmt::format("{}: sidecar is not valid JSON: {}", sidecar_path.string(), e.what()));
-  }
-  const auto& s = info.sidecar;
-  const auto format = need<std::string>(s, "format", sidecar_path);
-  if (format != kFormat) {
-    throw CaptureError(fmt::format("{}: format \"{}\" is not supported (expected \"{}\")", sidecar_path.string(),
-                                   format, kFormat));
-  }
-  if (need<int>(s, "channels", sidecar_path) != 2) {
-    throw CaptureError(fmt::format("{}: \"channels\" must be 2 (ch1, ch2 interleaved)", sidecar_path.string()));
-  }
-  info.sample_rate_hz = need<double>(s, "sample_rate_hz", sidecar_path);
-  info.bits = need<int>(s, "bits", sidecar_path);
-  info.full_scale_v = need<double>(s, "full_scale_v", sidecar_path);
-  info.sample_pairs = need<std::int64_t>(s, "sample_pairs", sidecar_path);
-  if (!(info.sample_rate_hz > 0) || !std::isfinite(info.sample_rate_hz)) {
-    throw CaptureError(fmt::format("{}: sample_rate_hz must be a positive number", sidecar_path.string()));
-  }
-  if (info.bits < 2 || info.bits > 16) {
-    throw CaptureError(fmt::format("{}: bits = {} is out of range [2, 16]", sidecar_path.string(), info.bits));
-  }
-  if (info.sample_pairs < 0) {
-    throw CaptureError(fmt::format("{}: sample_pairs must not be negative", sidecar_path.string()));
-  }
-  info.data_file = sidecar_path.parent_path() / need<std::string>(s, "data_file", sidecar_path);
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(info.data_file, ec);
-  if (ec) throw CaptureError(fmt::format("{}: cannot read the capture data: {}", info.data_file.string(), ec.message()));
-  const auto expected = static_cast<std::uintmax_t>(info.sample_pairs) * 4U;
-  if (size != expected) {
-    throw CaptureError(fmt::format(
-        "{}: holds {} bytes but its sidecar {} declares {} sample pairs = {} bytes ({}); the capture is {}",
-        info.data_file.string(), size, sidecar_path.filename().string(), info.sample_pairs, expected,
-        size % 4 ? "not a whole number of int16 pairs" : fmt::format("{} pairs", size / 4),
-        size < expected ? "truncated" : "longer than declared"));
-  }
-  return info;
-}
 
 nlohmann::json make_sidecar(const Simulator& sim, std::int64_t pairs, const std::string& data_file) {
   const auto& sc = sim.scenario();
@@ -98,12 +42,12 @@ nlohmann::json make_sidecar(const Simulator& sim, std::int64_t pairs, const std:
 CaptureWriter::CaptureWriter(const std::filesystem::path& dir, const Simulator& sim) : dir_(dir), sim_(sim) {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
-  if (ec) throw CaptureError(fmt::format("{}: cannot create the output folder: {}", dir_.string(), ec.message()));
+  if (ec) throw CaptureWriteError(fmt::format("{}: cannot create the output folder: {}", dir_.string(), ec.message()));
   bin_.open(dir_ / "capture.bin", std::ios::binary | std::ios::trunc);
   crossings_.open(dir_ / "truth_crossings.csv", std::ios::trunc);
   periods_.open(dir_ / "truth_periods.csv", std::ios::trunc);
   if (!bin_ || !crossings_ || !periods_) {
-    throw CaptureError(fmt::format("{}: cannot open the output files for writing", dir_.string()));
+    throw CaptureWriteError(fmt::format("{}: cannot open the output files for writing", dir_.string()));
   }
   crossings_ << "index,time_s,direction,psi_lock_rad,psi_dd_rad_per_s2,psi_h1_rad,psi_h2_rad,lockin_rad_per_s,"
                 "error_rad\n";
@@ -114,7 +58,7 @@ void CaptureWriter::write_samples(std::span<const std::int16_t> interleaved) {
   static_assert(std::endian::native == std::endian::little, "capture writer assumes a little-endian host");
   bin_.write(reinterpret_cast<const char*>(interleaved.data()),
              static_cast<std::streamsize>(interleaved.size() * sizeof(std::int16_t)));
-  if (!bin_) throw CaptureError(fmt::format("{}: write failed (disk full?)", (dir_ / "capture.bin").string()));
+  if (!bin_) throw CaptureWriteError(fmt::format("{}: write failed (disk full?)", (dir_ / "capture.bin").string()));
   pairs_ += static_cast<std::int64_t>(interleaved.size() / 2);
 }
 
@@ -133,13 +77,13 @@ void CaptureWriter::finish(const nlohmann::json& extra) {
   bin_.flush();
   crossings_.flush();
   periods_.flush();
-  if (!bin_ || !crossings_ || !periods_) throw CaptureError(fmt::format("{}: write failed", dir_.string()));
+  if (!bin_ || !crossings_ || !periods_) throw CaptureWriteError(fmt::format("{}: write failed", dir_.string()));
   nlohmann::json side = make_sidecar(sim_, pairs_, "capture.bin");
   side["truth_files"] = {{"crossings", "truth_crossings.csv"}, {"periods", "truth_periods.csv"}};
   if (!extra.is_null()) side["run"] = extra;
   std::ofstream js(dir_ / "capture.json", std::ios::trunc);
   js << side.dump(2) << "\n";
-  if (!js) throw CaptureError(fmt::format("{}: cannot write the sidecar", (dir_ / "capture.json").string()));
+  if (!js) throw CaptureWriteError(fmt::format("{}: cannot write the sidecar", (dir_ / "capture.json").string()));
 }
 
 }  // namespace rlg::sim

@@ -13,7 +13,7 @@ rlg_sim_test(test_fastmath_rng)
 rlg_sim_test(test_scenario)
 rlg_sim_test(test_dither)
 rlg_sim_test(test_beat_physics)
-rlg_sim_test(test_capture)
+
 rlg_sim_test(test_long_runs LABELS slow)
 
 # The program itself: a short run succeeds and reports; a bad scenario is

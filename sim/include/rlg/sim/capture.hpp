@@ -1,6 +1,7 @@
 // Capture files: raw little-endian interleaved int16 (ch1, ch2, ch1, ch2, ...)
 // plus a JSON sidecar that names every parameter needed to replay them, and
-// the truth files the simulator writes next to them.
+// the truth files the simulator writes next to them. Reading and checking a
+// capture is the replay binding's job (hal/replay/capture_format.hpp).
 #pragma once
 
 #include <cstdint>
@@ -15,25 +16,10 @@
 
 namespace rlg::sim {
 
-class CaptureError : public std::runtime_error {
+class CaptureWriteError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
-
-/// What a sidecar declares about its capture.
-struct CaptureInfo {
-  std::filesystem::path data_file;
-  double sample_rate_hz = 0.0;
-  int bits = 0;
-  double full_scale_v = 0.0;
-  std::int64_t sample_pairs = 0;
-  nlohmann::json sidecar;
-};
-
-/// Read a sidecar and check its capture: format, fields, and that the data
-/// file holds exactly the declared number of sample pairs. Throws
-/// CaptureError naming the file, the field, and expected versus actual size.
-CaptureInfo read_capture_info(const std::filesystem::path& sidecar_path);
 
 /// Writes capture.bin + capture.json and the truth CSVs into a folder.
 class CaptureWriter final : public TruthSink {

@@ -7,12 +7,17 @@
 #include <string>
 #include <vector>
 
+#include "capture_format.hpp"
+#include "replay_adc_source.hpp"
 #include "rlg/sim/capture.hpp"
 #include "rlg/sim/scenario.hpp"
 #include "rlg/sim/units.hpp"
 #include "rlg/sim/validation.hpp"
 
 using namespace rlg::sim;
+using rlg::hal::CaptureError;
+using rlg::hal::CaptureInfo;
+using rlg::hal::read_capture_info;
 namespace fs = std::filesystem;
 
 namespace {
@@ -137,4 +142,45 @@ TEST(Capture, TruncatedOrMalformedCapturesAreRefusedWithTheReason) {
   EXPECT_NE(error_of(dir / "format.json").find("format \"int24be\" is not supported"), std::string::npos);
   std::ofstream(dir / "garbage.json") << "{\"format\": ";
   EXPECT_NE(error_of(dir / "garbage.json").find("sidecar is not valid JSON"), std::string::npos);
+}
+
+TEST(Replay, ReplaysTheSimulatorsBytesAndRefusesBadRawCaptures) {
+  Scenario s = load_scenario("paper");
+  s.duration_s = 0.02;
+  const fs::path dir = write_run("replay", s);
+  rlg::hal::ReplayAdcSource src(read_capture_info(dir / "capture.json"));
+  EXPECT_EQ(src.total_pairs(), 40000);
+  EXPECT_EQ(src.info().dither_frequency_hz.value_or(0), 359.0);
+  // Same bytes as a fresh simulation, in blocks of an odd size.
+  Simulator again(s);
+  std::vector<std::int16_t> ref(2 * 40000), got;
+  again.generate(ref);
+  std::vector<std::int16_t> buf(2 * 777);
+  std::uint64_t expect_first = 0;
+  for (;;) {
+    const auto r = src.read(buf);
+    EXPECT_EQ(r.first_sample, expect_first);
+    got.insert(got.end(), buf.begin(), buf.begin() + 2 * r.pairs);
+    expect_first += r.pairs;
+    if (r.end) break;
+  }
+  EXPECT_EQ(got, ref);
+  // A raw file described by hand: a partial pair is refused, so are codes out of range.
+  std::ofstream(dir / "odd.bin", std::ios::binary).write("\x01\x00\x02\x00\x03", 5);
+  try {
+    (void)rlg::hal::describe_raw_capture(dir / "odd.bin", 2e6, 14, 1.0);
+    FAIL() << "no error";
+  } catch (const CaptureError& e) {
+    EXPECT_NE(std::string(e.what()).find("5 bytes is not a whole number of sample pairs"), std::string::npos) << e.what();
+  }
+  const std::int16_t big[2] = {12000, 0};
+  std::ofstream(dir / "big.bin", std::ios::binary).write(reinterpret_cast<const char*>(big), 4);
+  rlg::hal::ReplayAdcSource bad(rlg::hal::describe_raw_capture(dir / "big.bin", 2e6, 14, 1.0));
+  try {
+    (void)bad.read(buf);
+    FAIL() << "no error";
+  } catch (const CaptureError& e) {
+    EXPECT_NE(std::string(e.what()).find("sample pair 0 holds code 12000 outside the 14-bit range"), std::string::npos)
+        << e.what();
+  }
 }

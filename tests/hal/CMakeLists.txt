@@ -1,0 +1,5 @@
+add_executable(test_capture_replay test_capture_replay.cpp)
+target_link_libraries(test_capture_replay PRIVATE rlg_hal_replay rlg::sim GTest::gtest_main fmt::fmt)
+rlg_project_options(test_capture_replay)
+target_compile_options(test_capture_replay PRIVATE -Wno-conversion -Wno-double-promotion -Wno-old-style-cast)
+gtest_discover_tests(test_capture_replay DISCOVERY_TIMEOUT 60)
