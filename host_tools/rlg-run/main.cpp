@@ -1,0 +1,218 @@
+// rlg-run: run the firmware pipeline on a capture (replay) or on a live
+// simulation (host-in-the-loop), and write its output records as CSV.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "capture_format.hpp"
+#include "replay_adc_source.hpp"
+#include "rlg/fw/pipeline.hpp"
+#include "rlg/sim/scenario.hpp"
+#include "sim_adc_source.hpp"
+
+namespace {
+
+struct Sinks {
+  std::FILE* records = nullptr;
+  std::FILE* crossings = nullptr;
+  double fs = 0;
+  std::uint64_t n_records = 0;
+  std::uint32_t status_seen = 0;
+};
+
+void write_record(void* ctx, const rlg::fw::OutputRecord& r) {
+  auto* s = static_cast<Sinks*>(ctx);
+  std::fprintf(s->records, "%u,%.9f,%.9f,%.6f,%.6f,0x%04x,%u\n", r.sequence, static_cast<double>(r.end_sample) / s->fs,
+               static_cast<double>(r.x_q24) / 16777216.0, static_cast<double>(r.y_q16) / 65536.0,
+               static_cast<double>(r.z_q16) / 65536.0, r.status, r.crossings);
+  ++s->n_records;
+  s->status_seen |= r.status;
+}
+
+void write_crossing(void* ctx, const rlg::fw::CrossingResult& c) {
+  auto* s = static_cast<Sinks*>(ctx);
+  std::fprintf(s->crossings, "%.9f,%d,%.9f,%.6f,%.9f,%.9f,%.6f,%.6f\n", static_cast<double>(c.t0_q16) / 65536.0 / s->fs,
+               c.direction, static_cast<double>(c.phase_q32) / 4294967296.0,
+               static_cast<double>(c.s_q16) / 65536.0, c.sin_h1_q30 / 1073741824.0, c.sin_h2_q30 / 1073741824.0,
+               static_cast<double>(c.p1_q16) / 65536.0, static_cast<double>(c.p2_q16) / 65536.0);
+}
+
+std::string status_names(std::uint32_t s) {
+  namespace sb = rlg::fw::status_bits;
+  const std::pair<std::uint32_t, const char*> names[] = {
+      {sb::kAdcClip, "adc_clip"},           {sb::kSignalLossCh1, "signal_loss_ch1"},
+      {sb::kSignalLossCh2, "signal_loss_ch2"}, {sb::kDitherStopped, "dither_stopped"},
+      {sb::kAboveDitherBias, "above_dither_bias"}, {sb::kSampleGap, "sample_gap"},
+      {sb::kCounterSkip, "counter_skip"},   {sb::kFrontEndNotReady, "front_end_not_ready"},
+      {sb::kCrossingRejected, "crossing_rejected"}, {sb::kNoTurnaroundSync, "no_turnaround_sync"}};
+  std::string out;
+  for (const auto& [bit, name] : names) {
+    if (s & bit) out += (out.empty() ? "" : ", ") + std::string(name);
+  }
+  return out.empty() ? "none" : out;
+}
+
+template <typename Source>
+int run(Source& src, const rlg::fw::PipelineConfig& cfg, Sinks& sinks, bool quiet, const std::string& what) {
+  auto st = std::make_unique<rlg::fw::PipelineState>();  // once, at start-up
+  const rlg::fw::Status status = rlg::fw::pipeline_init(*st, cfg, write_record, &sinks);
+  if (status != rlg::fw::Status::Ok) {
+    fmt::print(stderr, "rlg-run: invalid firmware configuration: {}\n", rlg::fw::status_text(status));
+    return 2;
+  }
+  if (sinks.crossings) {
+    st->on_crossing = write_crossing;
+    st->crossing_context = &sinks;
+  }
+  std::vector<std::int16_t> buf(2 * rlg::fw::kMaxBlockSamples);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = t0;
+  const std::int64_t total = src.total_pairs();
+  std::uint64_t done = 0;
+  for (;;) {
+    const rlg::hal::AdcRead r = src.read(buf);
+    if (r.pairs > 0) rlg::fw::pipeline_process(*st, buf.data(), r.pairs, r.first_sample);
+    done += r.pairs;
+    const auto now = std::chrono::steady_clock::now();
+    if (!quiet && (now - last > std::chrono::milliseconds(500) || r.end)) {
+      last = now;
+      const double wall = std::chrono::duration<double>(now - t0).count();
+      const double secs = static_cast<double>(done) / sinks.fs;
+      fmt::print(stderr, "\rrlg-run: {} {:5.1f} %  {:.1f} s of samples, {:.1f}x real time, {} records ", what,
+                 total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 0.0, secs,
+                 wall > 0 ? secs / wall : 0.0, sinks.n_records);
+    }
+    if (r.end) break;
+  }
+  if (!quiet) fmt::print(stderr, "\n");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  fmt::print("rlg-run: {} sample pairs in {:.2f} s ({:.1f}x real time); {} crossings, {} records; flags seen: {}\n", done,
+             wall, static_cast<double>(done) / sinks.fs / wall, st->acc.crossings, sinks.n_records,
+             status_names(sinks.status_seen));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Run the lock-in compensation firmware on a capture or a live simulation and write its output records "
+               "(X, Y, Z per output period) as CSV."};
+  std::string capture, raw, simulate;
+  std::vector<std::string> overrides;
+  double fs = 0, full_scale = 1.0, duration = 0, dither_hz = 0, output_rate = 1.0;
+  int bits = 0, boxcar = 1, window = 0;
+  std::string out = "records.csv", crossings_out, sync = "turnaround";
+  bool no_interp = false, quiet = false;
+  auto* src_group = app.add_option_group("source", "where the samples come from (exactly one)");
+  src_group->add_option("--capture", capture, "capture sidecar (capture.json), as rlg-sim writes");
+  src_group->add_option("--raw", raw, "raw little-endian interleaved int16 capture (needs --fs, --bits, --dither-frequency)");
+  src_group->add_option("--simulate", simulate, "host-in-the-loop: a scenario name (paper, paper-noisy) or JSON file");
+  src_group->require_option(1);
+  app.add_option("--fs", fs, "raw capture: sample rate, Hz");
+  app.add_option("--bits", bits, "raw capture: ADC bits (codes right-justified)");
+  app.add_option("--full-scale", full_scale, "raw capture: ADC full scale, V (informational)");
+  app.add_option("--set", overrides, "simulation: override a scenario field, e.g. --set adc.bits=12");
+  app.add_option("-d,--duration", duration, "simulation: seconds to simulate");
+  app.add_option("--dither-frequency", dither_hz, "nominal dither frequency, Hz (default: from the sidecar or scenario)");
+  app.add_option("-r,--output-rate", output_rate, "output records per second (1 for calibration; 100, 1000 for navigation)")
+      ->capture_default_str();
+  app.add_option("--sync", sync, "dither removal: turnaround (default, exact for any noise injection) or midway")
+      ->check(CLI::IsMember({"turnaround", "midway"}));
+  app.add_option("--boxcar", boxcar, "sync low-pass: boxcar over this many turnarounds [1, 16]")->capture_default_str();
+  app.add_option("--window", window, "crossing window half width, samples (default 160 us worth)");
+  app.add_flag("--no-interpolation", no_interp, "counter only (quarter-fringe counts), no sub-count interpolation");
+  app.add_option("-o,--out", out, "records CSV")->capture_default_str();
+  app.add_option("--crossings", crossings_out, "also write every analysed crossing to this CSV");
+  app.add_flag("-q,--quiet", quiet, "no progress line");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    rlg::fw::PipelineConfig cfg;
+    std::optional<rlg::hal::ReplayAdcSource> replay;
+    std::optional<rlg::hal::SimAdcSource> simulation;
+    std::string what;
+    if (!simulate.empty()) {
+      std::filesystem::path base;
+      nlohmann::json doc = rlg::sim::scenario_document(simulate, &base);
+      for (const auto& o : overrides) rlg::sim::apply_override(doc, o);
+      if (duration > 0) doc["duration_s"] = duration;
+      const rlg::sim::Scenario sc = rlg::sim::parse_scenario(doc, base);
+      simulation.emplace(sc);
+      fs = sc.sample_rate_hz;
+      bits = sc.adc_bits;
+      if (dither_hz <= 0) dither_hz = sc.dither_frequency_hz;
+      what = fmt::format("simulating \"{}\"", sc.name);
+    } else {
+      const rlg::hal::CaptureInfo info = !capture.empty() ? rlg::hal::read_capture_info(capture)
+                                                          : rlg::hal::describe_raw_capture(raw, fs, bits, full_scale);
+      if (dither_hz <= 0) dither_hz = info.dither_frequency_hz.value_or(0.0);
+      if (dither_hz <= 0) {
+        fmt::print(stderr, "rlg-run: give --dither-frequency (the capture does not say)\n");
+        return 2;
+      }
+      fs = info.sample_rate_hz;
+      bits = info.bits;
+      replay.emplace(info);
+      what = fmt::format("replaying {}", info.data_file.filename().string());
+    }
+    if (!(output_rate > 0) || !(fs == std::floor(fs)) || fs > 4e9) {
+      fmt::print(stderr, "rlg-run: --output-rate must be positive and the sample rate a whole number of Hz\n");
+      return 2;
+    }
+    cfg.sample_rate_hz = static_cast<std::uint32_t>(fs);
+    cfg.dither_frequency_mhz = static_cast<std::uint32_t>(std::lround(dither_hz * 1000.0));
+    cfg.output_rate_mhz = static_cast<std::uint32_t>(std::lround(output_rate * 1000.0));
+    cfg.adc_bits = static_cast<std::uint8_t>(bits);
+    cfg.interpolation = !no_interp;
+    cfg.sync = sync == "midway" ? rlg::fw::SyncMethod::MidwayPhase : rlg::fw::SyncMethod::Turnaround;
+    cfg.sync_boxcar = static_cast<std::uint8_t>(boxcar < 1 || boxcar > 255 ? 0 : boxcar);
+    cfg.window_half_width = static_cast<std::uint16_t>(window);
+
+    Sinks sinks;
+    sinks.fs = fs;
+    sinks.records = std::fopen(out.c_str(), "w");
+    if (!sinks.records) {
+      fmt::print(stderr, "rlg-run: cannot write {}\n", out);
+      return 1;
+    }
+    std::fprintf(sinks.records,
+                 "# rlg-run records: %s; sample rate %.0f Hz, %d bit, dither %.3f Hz, %g records/s, sync %s, "
+                 "interpolation %s\n"
+                 "# x_counts: dither-free angle increment in counts (1 count = 1/4 fringe), with its fraction\n"
+                 "# y_samples, z_samples: increments of acc1, acc2 (sum of the eq. 5 P1, P2 terms; sqrt(2 pi/psi'') in "
+                 "samples times a photodiode value)\n"
+                 "# status: bit flags (see README); crossings: crossings analysed in the period\n"
+                 "sequence,t_end_s,x_counts,y_samples,z_samples,status,crossings\n",
+                 what.c_str(), fs, bits, dither_hz, output_rate, sync.c_str(), no_interp ? "off" : "on");
+    if (!crossings_out.empty()) {
+      sinks.crossings = std::fopen(crossings_out.c_str(), "w");
+      if (!sinks.crossings) {
+        fmt::print(stderr, "rlg-run: cannot write {}\n", crossings_out);
+        return 1;
+      }
+      std::fprintf(sinks.crossings, "t0_s,direction,phase_fringes,s_samples,sin_h1,sin_h2,p1_samples,p2_samples\n");
+    }
+    const int rc = simulation ? run(*simulation, cfg, sinks, quiet, what) : run(*replay, cfg, sinks, quiet, what);
+    std::fclose(sinks.records);
+    if (sinks.crossings) std::fclose(sinks.crossings);
+    if (rc == 0) fmt::print("rlg-run: wrote {}{}\n", out, crossings_out.empty() ? "" : " and " + crossings_out);
+    return rc;
+  } catch (const rlg::hal::CaptureError& e) {
+    fmt::print(stderr, "rlg-run: bad capture: {}\n", e.what());
+    return 2;
+  } catch (const rlg::sim::ScenarioError& e) {
+    fmt::print(stderr, "rlg-run: invalid scenario: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "rlg-run: {}\n", e.what());
+    return 1;
+  }
+}
