@@ -139,29 +139,41 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
     }
   }
   if (!st.counter.primed) {
-    st.counter.quadrant = counter_quadrant(in[0], in[1], st.fe.corr.thr1, st.fe.corr.thr2);
-    if (st.n_next == 0) st.counter.count_x4 = st.counter.quadrant;  // count = quadrant (mod 4) from the start
+    // The fast path keeps the previous sample's sign code in `quadrant`.
+    st.counter.quadrant = counter_code(in[0], in[1], st.fe.corr.thr1, st.fe.corr.thr2);
+    // count = quadrant (mod 4) from the start, so count and phase agree.
+    if (st.n_next == 0) st.counter.count_x4 = code_quadrant(st.counter.quadrant);
     st.counter.primed = true;
   }
 
-  // Per sample: counter, ring, trigger.
+  // Per sample: counter and ring; every 4th sample: the turnaround trigger
+  // (a turnaround's extreme count lasts tens of samples, so 4-sample
+  // resolution loses nothing; the window fit finds the exact instant). The
+  // state lives in locals for the loop (the ring stores could otherwise alias
+  // it and force reloads).
   const std::int16_t t1 = st.fe.corr.thr1;
   const std::int16_t t2 = st.fe.corr.thr2;
+  UpDownCounterState counter = st.counter;
+  TurnaroundTriggerState trig = st.trigger;
+  RingEntry* const ring = st.ring;
   std::uint64_t n = first;
   for (std::uint32_t i = 0; i < pairs; ++i, ++n) {
     const std::int16_t x = in[2 * i];
     const std::int16_t y = in[2 * i + 1];
-    counter_step(st.counter, counter_quadrant(x, y, t1, t2));
-    st.ring[n & kRingMask] = RingEntry{x, y, static_cast<std::int32_t>(static_cast<std::uint32_t>(st.counter.count_x4))};
-    const int fired = trigger_update(st.trigger, st.counter.count_x4, n);
+    counter_step_code(counter, counter_code(x, y, t1, t2));
+    ring[n & kRingMask] = RingEntry{x, y, static_cast<std::int32_t>(static_cast<std::uint32_t>(counter.count_x4))};
+    if ((n & 3U) != 0) continue;
+    const int fired = trigger_update(trig, counter.count_x4, n);
     if (fired != 0) {
       st.last_fire_sample = n;
-      st.count_at_last_fire = st.counter.count_x4;
+      st.count_at_last_fire = counter.count_x4;
       if (st.n_pending < 8) {
-        st.pending[st.n_pending++] = PipelineState::Pending{st.trigger.reported_sample, fired > 0 ? -1 : +1};
+        st.pending[st.n_pending++] = PipelineState::Pending{trig.reported_sample, fired > 0 ? -1 : +1};
       }
     }
   }
+  st.counter = counter;
+  st.trigger = trig;
   st.n_next = n;
 
   // Clipping: any code at a rail in this block.

@@ -64,3 +64,22 @@ TEST(UpDownCounter, TwoQuadrantJumpIsFlaggedNotCounted) {
   EXPECT_EQ(counter_step(st, 2), -1);
   EXPECT_EQ(st.count_x4, 0);
 }
+
+TEST(UpDownCounter, TableFastPathEqualsTheReferenceForEveryTransition) {
+  for (std::uint32_t prev = 0; prev < 4; ++prev) {
+    for (std::uint32_t code = 0; code < 4; ++code) {
+      UpDownCounterState fast, ref;
+      fast.quadrant = prev;               // the fast path keeps codes
+      ref.quadrant = code_quadrant(prev);  // the reference keeps quadrants
+      counter_step_code(fast, code);
+      counter_step(ref, code_quadrant(code));
+      EXPECT_EQ(fast.count_x4, ref.count_x4) << prev << "->" << code;
+      EXPECT_EQ(fast.skips, ref.skips) << prev << "->" << code;
+    }
+  }
+  // And the codes follow sin/cos quadrants.
+  EXPECT_EQ(counter_quadrant(100, 100, 0, 0), 0u);
+  EXPECT_EQ(counter_quadrant(100, -100, 0, 0), 1u);
+  EXPECT_EQ(counter_quadrant(-100, -100, 0, 0), 2u);
+  EXPECT_EQ(counter_quadrant(-100, 100, 0, 0), 3u);
+}
