@@ -6,12 +6,14 @@ namespace rlg::fw {
 
 void crossing_fit_init(CrossingFitWeights& fw, std::uint32_t half_width) {
   const int W = static_cast<int>(half_width);
-  const int n = 2 * W + 1;
+  const int step = half_width >= 128 && half_width % 2 == 0 ? 2 : 1;
   fw.half_width = half_width;
+  fw.stride = static_cast<std::uint32_t>(step);
+  fw.points = static_cast<std::uint32_t>(2 * W / step + 1);
   constexpr int T = CrossingFitWeights::kTerms;
   // Normal matrix of the basis u^k, k = 0..T-1.
   double M[T][T] = {};
-  for (int i = -W; i <= W; ++i) {
+  for (int i = -W; i <= W; i += step) {
     const double u = static_cast<double>(i) / W;
     double p[2 * T - 1];
     p[0] = 1;
@@ -41,7 +43,7 @@ void crossing_fit_init(CrossingFitWeights& fw, std::uint32_t half_width) {
   for (int k = 0; k < T; ++k) {
     // Largest weight, then the shift that puts it just under 2^22.
     double mx = 0;
-    for (int i = -W; i <= W; ++i) {
+    for (int i = -W; i <= W; i += step) {
       const double u = static_cast<double>(i) / W;
       double p = 1, w = 0;
       for (int j = 0; j < T; ++j) { w += inv[k][j] * p; p *= u; }
@@ -51,15 +53,14 @@ void crossing_fit_init(CrossingFitWeights& fw, std::uint32_t half_width) {
     while (mx * static_cast<double>(1LL << (shift + 1)) < 4194304.0 && shift < 60) ++shift;
     fw.shift[k] = shift;
     const double scale = static_cast<double>(1LL << shift);
-    for (int i = -W; i <= W; ++i) {
+    for (int i = -W; i <= W; i += step) {
       const double u = static_cast<double>(i) / W;
       double p = 1, w = 0;
       for (int j = 0; j < T; ++j) { w += inv[k][j] * p; p *= u; }
       const double v = w * scale;
-      fw.w[k][i + W] = static_cast<std::int32_t>(v < 0 ? v - 0.5 : v + 0.5);
+      fw.w[k][(i + W) / step] = static_cast<std::int32_t>(v < 0 ? v - 0.5 : v + 0.5);
     }
   }
-  (void)n;
 }
 
 std::int64_t anchored_phase_q32(std::int64_t count_x4, std::uint32_t bam) {
@@ -98,24 +99,26 @@ struct Fit {
 bool fit_window(const CrossingFitWeights& fw, const RingEntry* ring, std::uint32_t mask, std::uint64_t centre,
                 const FrontEndCorrection& corr, Fit& f, std::uint32_t& centre_bam, std::int32_t* phase) {
   const int W = static_cast<int>(fw.half_width);
-  // Fine phase of every window sample, unwrapped along the window (Q.24
-  // fringes; the sum is kept in Q.32 so no rounding accumulates).
+  const int step = static_cast<int>(fw.stride);
+  // Fine phase of every stride-th window sample, unwrapped along the window
+  // (Q.24 fringes; the sum is kept in Q.32 so no rounding accumulates).
   std::uint32_t bam_prev = 0;
   std::int64_t unwrapped_q32 = 0;
-  for (int i = -W; i <= W; ++i) {
+  for (int i = -W; i <= W; i += step) {
     const RingEntry& e = ring[(centre + static_cast<std::uint64_t>(static_cast<std::int64_t>(i))) & mask];
     std::int32_t s = 0, c = 0;
     frontend_apply(corr, e.ch1, e.ch2, s, c);
     const std::uint32_t b = atan2_bam(s, c);
     if (i != -W) unwrapped_q32 += static_cast<std::int32_t>(b - bam_prev);
-    phase[i + W] = static_cast<std::int32_t>(unwrapped_q32 >> 8);
+    phase[(i + W) / step] = static_cast<std::int32_t>(unwrapped_q32 >> 8);
     bam_prev = b;
     if (i == 0) centre_bam = b;
   }
-  const std::int32_t ref = phase[W];
+  const std::int32_t ref = phase[W / step];
+  const int points = static_cast<int>(fw.points);
   for (int k = 0; k < kT; ++k) {
     std::int64_t acc = 0;
-    for (int i = 0; i <= 2 * W; ++i) acc += static_cast<std::int64_t>(fw.w[k][i]) * (phase[i] - ref);
+    for (int i = 0; i < points; ++i) acc += static_cast<std::int64_t>(fw.w[k][i]) * (phase[i] - ref);
     f.a[k] = acc >> fw.shift[k];
   }
   // Vertex: p'(u) = 0, Newton from -a1/(2 a2).
@@ -148,9 +151,11 @@ CrossingResult crossing_analyse(const CrossingFitWeights& fw, const RingEntry* r
   Fit f{};
   std::uint32_t cbam = 0;
   if (!fit_window(fw, ring, mask, centre, corr, f, cbam, scratch)) return r;
-  // Re-centre once on the vertex if the trigger's extreme was off by more than a sample.
+  // Re-centre once on the vertex if the trigger's extreme was off by more
+  // than 1/32 of the window (the lock-in step must sit near the middle for
+  // its odd symmetry to keep out of the curvature).
   const std::int64_t off = (f.u_q30 * W + (1LL << 29)) >> 30;
-  if (off > 1 || off < -1) {
+  if (off > W / 32 || off < -W / 32) {
     centre = static_cast<std::uint64_t>(static_cast<std::int64_t>(centre) + off);
     if (!fit_window(fw, ring, mask, centre, corr, f, cbam, scratch)) return r;
   }

@@ -176,18 +176,24 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
   st.trigger = trig;
   st.n_next = n;
 
-  // Clipping: any code at a rail in this block.
-  std::int32_t lo1 = INT16_MAX, hi1 = INT16_MIN, lo2 = INT16_MAX, hi2 = INT16_MIN;
-  for (std::uint32_t i = 0; i < pairs; ++i) {
+  // Clipping: any code at a rail in this block. Both channels in one
+  // contiguous min/max, which vectorises.
+  std::int16_t lo = INT16_MAX, hi = INT16_MIN;
+  for (std::uint32_t i = 0; i < 2 * pairs; ++i) {
+    lo = in[i] < lo ? in[i] : lo;
+    hi = in[i] > hi ? in[i] : hi;
+  }
+  if (lo <= st.d.code_min || hi >= st.d.code_max) flag(st, first, status_bits::kAdcClip);
+  // Each channel's range, from every 8th pair (a beat sweeps all phases in a
+  // half period either way).
+  std::int32_t lo1 = INT32_MAX, hi1 = INT32_MIN, lo2 = INT32_MAX, hi2 = INT32_MIN;
+  for (std::uint32_t i = 0; i < pairs; i += 8) {
     const std::int32_t x = in[2 * i];
     const std::int32_t y = in[2 * i + 1];
     lo1 = x < lo1 ? x : lo1;
     hi1 = x > hi1 ? x : hi1;
     lo2 = y < lo2 ? y : lo2;
     hi2 = y > hi2 ? y : hi2;
-  }
-  if (lo1 <= st.d.code_min || lo2 <= st.d.code_min || hi1 >= st.d.code_max || hi2 >= st.d.code_max) {
-    flag(st, first, status_bits::kAdcClip);
   }
   // Signal monitor: a channel whose range over a half period stays under
   // 2 x 5 % of full scale has lost its photodiode signal.
@@ -223,8 +229,8 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
         for (std::uint64_t j = p.centre - W / 2; j <= p.centre + W / 2; j += moment_step) {
           const RingEntry& e = st.ring[j & kRingMask];
           frontend_accumulate(st.fe, e.ch1, e.ch2);
-          frontend_step(st.fe);
         }
+        frontend_step(st.fe);  // sub-blocks may pass 1024 by one window (65 points): sums stay < 2^63
         if (st.fe.corr.valid) analyse(st, p);
       }
     } else {

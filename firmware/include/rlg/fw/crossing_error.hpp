@@ -40,6 +40,8 @@ struct CrossingFitWeights {
   std::int32_t w[kTerms][kMaxPoints];
   int shift[kTerms];
   std::uint32_t half_width;
+  std::uint32_t stride;   ///< the fit uses every stride-th sample of the window (2 for W >= 128)
+  std::uint32_t points;   ///< 2 W / stride + 1
 };
 
 /// Fills the weights for a window of 2W+1 points (start-up only; uses double).
