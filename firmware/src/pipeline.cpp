@@ -247,7 +247,7 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
                          st.d.output_period_samples;
        t < n; t += st.d.output_period_samples) {
     if (t == 0) continue;
-    sync_snapshot(st.sync, CounterSnapshot{t, raw_counter_q24(st, t), st.acc.acc1_q16, st.acc.acc2_q16});
+    sync_snapshot(st.sync, CounterSnapshot{t, raw_counter_q24(st, t)});
   }
 
   // No turnarounds for four half periods: the dither stopped, or the input is

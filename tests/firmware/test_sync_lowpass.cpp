@@ -34,7 +34,7 @@ TEST(SyncLowpass, FallsBackToCounterSnapshotsWhenNoSamplesCome) {
   sync_init(st, 1000, 1);
   std::vector<SyncOutput> outs;
   for (std::uint64_t n = 1000; n <= 5000; n += 1000) {
-    sync_snapshot(st, CounterSnapshot{n, static_cast<std::int64_t>(n) << 24, 0, 0});
+    sync_snapshot(st, CounterSnapshot{n, static_cast<std::int64_t>(n) << 24});
   }
   sync_expire(st, 4500, [&](const SyncOutput& o) { outs.push_back(o); });
   ASSERT_EQ(outs.size(), 4u);  // instants 1000..4000

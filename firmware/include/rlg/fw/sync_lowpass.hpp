@@ -30,12 +30,13 @@ struct SyncSample {
   std::int64_t z_q16;  ///< acc2 there
 };
 
-/// The raw counter at an output instant (the fallback).
+/// The raw counter at an output instant (the fallback). The accumulators
+/// are held at their last synchronised values meanwhile: without
+/// turnarounds there are no crossings to add, and holding keeps the records
+/// independent of block timing.
 struct CounterSnapshot {
   std::uint64_t n;
   std::int64_t x_q24;
-  std::int64_t y_q16;
-  std::int64_t z_q16;
 };
 
 struct SyncLowpassState {
@@ -50,6 +51,7 @@ struct SyncLowpassState {
   std::uint32_t period = 0;            ///< samples per output period
   std::int64_t last_x = 0, last_y = 0, last_z = 0;
   bool have_last = false;              ///< the first instant only sets the base
+  bool last_from_counter = false;      ///< the previous instant was a fallback
   CounterSnapshot snaps[kSnapshots]{};
   std::uint32_t snap_head = 0, snap_count = 0;
 };
@@ -73,16 +75,22 @@ void sync_add(SyncLowpassState& st, const SyncSample& s, F&& out);
 void sync_snapshot(SyncLowpassState& st, const CounterSnapshot& snap);
 
 /// Output instants older than `deadline` that no sync sample will complete
-/// any more are made from their snapshots.
+/// any more are made from their snapshots. With `restart` (the default: sync
+/// samples stopped coming) the next sync sample starts a new interpolation
+/// instead of bridging the gap.
 template <typename F>
-void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out);
+void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out, bool restart = true);
 
 // --- implementation -------------------------------------------------------
 
 namespace detail {
 inline SyncOutput sync_emit(SyncLowpassState& st, std::uint64_t instant, std::int64_t x, std::int64_t y,
                             std::int64_t z, bool from_counter) {
-  SyncOutput o{instant, x - st.last_x, y - st.last_y, z - st.last_z, from_counter, !st.have_last};
+  // The first synchronised record after a fallback spans the change of
+  // method (raw to dither-free): flag it as a fallback too.
+  const bool flagged = from_counter || st.last_from_counter;
+  SyncOutput o{instant, x - st.last_x, y - st.last_y, z - st.last_z, flagged, !st.have_last};
+  st.last_from_counter = from_counter;
   st.last_x = x;
   st.last_y = y;
   st.last_z = z;
@@ -98,6 +106,29 @@ inline void sync_drop_old(SyncLowpassState& st) {
   }
 }
 }  // namespace detail
+
+template <typename F>
+void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out, bool restart) {
+  while (st.next_out < deadline) {
+    detail::sync_drop_old(st);
+    if (st.snap_count == 0 || st.snaps[st.snap_head].n != st.next_out) {
+      // No snapshot (it was never taken): hold the last values.
+      out(detail::sync_emit(st, st.next_out, st.last_x, st.last_y, st.last_z, true));
+      continue;
+    }
+    const CounterSnapshot& c = st.snaps[st.snap_head];
+    const std::uint64_t instant = st.next_out;
+    out(detail::sync_emit(st, instant, c.x_q24, st.last_y, st.last_z, true));
+    // A later sync sample must not interpolate across the gap: forget a
+    // previous sample older than the instant just made from the counter.
+    if (!restart || !st.have_prev || st.prev.t_q16 >= static_cast<std::int64_t>(instant << 16)) continue;
+    st.have_prev = false;
+    st.box_count = 0;
+    st.box_head = 0;
+    st.sum_t = st.sum_x = st.sum_y = st.sum_z = 0;
+  }
+  detail::sync_drop_old(st);
+}
 
 template <typename F>
 void sync_add(SyncLowpassState& st, const SyncSample& raw, F&& out) {
@@ -123,9 +154,15 @@ void sync_add(SyncLowpassState& st, const SyncSample& raw, F&& out) {
   if (st.have_prev) {
     const std::int64_t ta = st.prev.t_q16;
     const std::int64_t tb = s.t_q16;
+    // Instants before the interval can never be interpolated (start-up, or
+    // after a gap in the sync samples): they take the fallback now, so the
+    // synchronised path catches up instead of trailing behind for ever.
+    if (static_cast<std::int64_t>(st.next_out << 16) < ta) {
+      sync_expire(st, static_cast<std::uint64_t>(ta >> 16) + 1, out, false);
+    }
     while (tb > ta && static_cast<std::int64_t>(st.next_out << 16) <= tb) {
       const std::int64_t to = static_cast<std::int64_t>(st.next_out << 16);
-      if (to < ta) break;  // before the previous sample: left to the fallback
+      if (to < ta) break;
       // Linear interpolation, the same for X, Y, Z: f = (to - ta)/(tb - ta), Q.30.
       const std::int64_t f = ((to - ta) << 30) / (tb - ta);
       const std::int64_t x = st.prev.x_q24 + (((s.x_q24 - st.prev.x_q24) * f) >> 30);
@@ -137,26 +174,6 @@ void sync_add(SyncLowpassState& st, const SyncSample& raw, F&& out) {
   }
   st.prev = s;
   st.have_prev = true;
-}
-
-template <typename F>
-void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out) {
-  while (st.next_out < deadline) {
-    detail::sync_drop_old(st);
-    if (st.snap_count == 0 || st.snaps[st.snap_head].n != st.next_out) {
-      // No snapshot (it was never taken): hold the last values.
-      out(detail::sync_emit(st, st.next_out, st.last_x, st.last_y, st.last_z, true));
-      continue;
-    }
-    const CounterSnapshot& c = st.snaps[st.snap_head];
-    out(detail::sync_emit(st, st.next_out, c.x_q24, c.y_q16, c.z_q16, true));
-    // A later sync sample must not interpolate across the gap.
-    st.have_prev = false;
-    st.box_count = 0;
-    st.box_head = 0;
-    st.sum_t = st.sum_x = st.sum_y = st.sum_z = 0;
-  }
-  detail::sync_drop_old(st);
 }
 
 }  // namespace rlg::fw
