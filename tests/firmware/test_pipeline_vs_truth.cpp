@@ -167,3 +167,36 @@ TEST_P(PipelineVsTruth, CrossingsPsiDdPhaseXYZ) {
 
 INSTANTIATE_TEST_SUITE_P(Variants, PipelineVsTruth, ::testing::Range<std::size_t>(0, 8),
                          [](const ::testing::TestParamInfo<std::size_t>& p) { return variants()[p.param].name; });
+
+TEST(PipelineVsTruth, FirmwareP1P2TermsGiveEachCrossingsErrorWithThePapersAandB) {
+  // Eq. 4-5 with our sign convention: over crossings, the error in beat phase
+  // is a P1 + b P2 with a = W_L sin(beta + pi/4), b = W_L cos(beta + pi/4),
+  // beta the offset angle (readout phase minus lock-in phase). Here each
+  // crossing's own term (its part of P1, P2) must predict its error.
+  sim::Scenario s = paper(6.0);
+  const auto h = test::run_firmware(s, test::config_for(s));
+  const auto m = test::match(h, nullptr, nullptr);
+  const double beta = s.offset_angle_deg * M_PI / 180.0;
+  const double wl = h.derived.lockin_beat_rad_per_s;
+  const double a = wl * std::sin(beta + M_PI / 4), b = wl * std::cos(beta + M_PI / 4);
+  double sxy = 0, sxx = 0, syy = 0, sxe = 0;
+  int n = 0;
+  for (const auto& x : m) {
+    if (!std::isfinite(x.truth->error_rad)) continue;
+    // P terms are in samples: divide by fs for seconds.
+    const double pred = (a * x.fw->p1_q16 + b * x.fw->p2_q16) / 65536.0 / h.fs;
+    const double e = x.truth->error_rad;
+    sxy += pred * e;
+    sxx += pred * pred;
+    syy += e * e;
+    sxe += (e - pred) * (e - pred);
+    ++n;
+  }
+  ASSERT_GT(n, 4000);
+  const double corr = sxy / std::sqrt(sxx * syy);
+  const double slope = sxy / sxx;
+  std::printf("per-crossing error vs a P1 + b P2 from the firmware: correlation %.6f, slope %.5f, residual %.2e rad rms\n",
+              corr, slope, std::sqrt(sxe / n));
+  EXPECT_GE(corr, 0.999);
+  EXPECT_NEAR(slope, 1.0, 0.01);
+}
