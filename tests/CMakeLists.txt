@@ -1,6 +1,7 @@
 add_subdirectory(sim)
 add_subdirectory(firmware)
 add_subdirectory(hal)
+add_subdirectory(host_tools)
 if(RLG_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
