@@ -142,7 +142,7 @@ bool frontend_step(FrontEndState& st) {
     corr.quad_error_rad = std::asin(sin_e);
     corr.valid = true;
     ++st.solves;
-    // Next moments about the new offsets (better conditioning).
+    // Next moments about the updated offsets (better conditioning).
     st.cx = corr.thr1;
     st.cy = corr.thr2;
   }

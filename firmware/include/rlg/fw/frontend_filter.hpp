@@ -77,7 +77,7 @@ inline void frontend_accumulate(FrontEndState& st, std::int16_t ch1, std::int16_
 }
 
 /// Fold the sub-block when full, and solve when enough points are in.
-/// Returns true when a new correction was produced (valid or not).
+/// Returns true when a solve was attempted (its result valid or not).
 bool frontend_step(FrontEndState& st);
 
 /// Corrected sin psi and cos psi of one sample, q30.

@@ -76,7 +76,7 @@ void sync_snapshot(SyncLowpassState& st, const CounterSnapshot& snap);
 
 /// Output instants older than `deadline` that no sync sample will complete
 /// any more are made from their snapshots. With `restart` (the default: sync
-/// samples stopped coming) the next sync sample starts a new interpolation
+/// samples stopped coming) the next sync sample starts another interpolation
 /// instead of bridging the gap.
 template <typename F>
 void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out, bool restart = true);

@@ -43,7 +43,7 @@ inline std::uint32_t counter_quadrant(std::int16_t ch1, std::int16_t ch2, std::i
 /// Steps indexed by (previous code << 2) | code: +1 one quadrant up, -1 down,
 /// 0 no change; a two-quadrant jump is 0 here and 1 in kCounterSkip.
 inline constexpr std::int8_t kCounterStep[16] = {
-    // new code: 0   1   2   3        previous code (its quadrant)
+    // code now: 0   1   2   3        previous code (its quadrant)
     0, +1, -1, 0,   // 0 (q0): 1 = q1 up, 2 = q3 down, 3 = q2 skip
     -1, 0, 0, +1,   // 1 (q1): 0 = q0 down, 3 = q2 up, 2 = q3 skip
     +1, 0, 0, -1,   // 2 (q3): 0 = q0 up, 3 = q2 down, 1 = q1 skip
