@@ -116,13 +116,21 @@ RLG_SIM_CLONES void odd_points(int n_pairs, const double* __restrict ur, const d
 }
 
 template <int Stride, bool SameT>
-[[gnu::always_inline]] inline void readout_impl(int n, const ReadoutParams& params, const double* __restrict er,
-                                    const double* __restrict ei, const double* __restrict qr,
-                                    const double* __restrict qi, const double* __restrict W,
-                                    const double* __restrict Wd, const double* __restrict pr,
-                                    const double* __restrict pi, const double* __restrict rr,
-                                    const double* __restrict ri, const double* __restrict noise1,
-                                    const double* __restrict noise2, std::int16_t* __restrict out) {
+[[gnu::always_inline]] inline void readout_impl(int n, const ReadoutParams& params, const ReadoutArrays& arrays,
+                                                std::int16_t* __restrict out) {
+  // Local restrict pointers: the compiler may then vectorise.
+  const double* __restrict er = arrays.er;
+  const double* __restrict ei = arrays.ei;
+  const double* __restrict qr = arrays.qr;
+  const double* __restrict qi = arrays.qi;
+  const double* __restrict W = arrays.W;
+  const double* __restrict Wd = arrays.Wd;
+  const double* __restrict pr = arrays.pr;
+  const double* __restrict pi = arrays.pi;
+  const double* __restrict rr = arrays.rr;
+  const double* __restrict ri = arrays.ri;
+  const double* __restrict noise1 = arrays.noise1;
+  const double* __restrict noise2 = arrays.noise2;
   const ReadoutParams p = params;
   for (int s = 0; s < n; ++s) {
     const int j = Stride > 0 ? s * Stride : s * p.stride;
@@ -159,21 +167,15 @@ template <int Stride, bool SameT>
   }
 }
 
-RLG_SIM_CLONES void readout(int n, const ReadoutParams& params, const double* __restrict er,
-                                    const double* __restrict ei, const double* __restrict qr,
-                                    const double* __restrict qi, const double* __restrict W,
-                                    const double* __restrict Wd, const double* __restrict pr,
-                                    const double* __restrict pi, const double* __restrict rr,
-                                    const double* __restrict ri, const double* __restrict noise1,
-                                    const double* __restrict noise2, std::int16_t* __restrict out) {
+RLG_SIM_CLONES void readout(int n, const ReadoutParams& params, const ReadoutArrays& arrays,
+                            std::int16_t* __restrict out) {
   // Specialised for the common cases: one grid point per sample, equal bandwidths.
-  const bool same = params.T1 == params.T2;
-  if (params.stride == 1 && same) {
-    readout_impl<1, true>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
+  if (params.stride == 1 && params.T1 == params.T2) {
+    readout_impl<1, true>(n, params, arrays, out);
   } else if (params.stride == 1) {
-    readout_impl<1, false>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
+    readout_impl<1, false>(n, params, arrays, out);
   } else {
-    readout_impl<0, false>(n, params, er, ei, qr, qi, W, Wd, pr, pi, rr, ri, noise1, noise2, out);
+    readout_impl<0, false>(n, params, arrays, out);
   }
 }
 

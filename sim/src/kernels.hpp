@@ -74,11 +74,23 @@ struct ReadoutParams {
   int stride;               // grid points per sample
 };
 
-/// ADC codes for n samples; noise1/noise2 are the additive noise voltages.
-void readout(int n, const ReadoutParams& p, const double* __restrict er, const double* __restrict ei,
-                     const double* __restrict qr, const double* __restrict qi, const double* __restrict W,
-                     const double* __restrict Wd, const double* __restrict pr, const double* __restrict pi,
-                     const double* __restrict rr, const double* __restrict ri, const double* __restrict noise1,
-                     const double* __restrict noise2, std::int16_t* __restrict out);
+/// The grid arrays the readout reads (see simulator.cpp for each).
+struct ReadoutArrays {
+  const double* er;
+  const double* ei;
+  const double* qr;
+  const double* qi;
+  const double* W;
+  const double* Wd;
+  const double* pr;
+  const double* pi;
+  const double* rr;
+  const double* ri;
+  const double* noise1;  ///< additive noise voltages of the samples
+  const double* noise2;
+};
+
+/// ADC codes (interleaved) for n samples.
+void readout(int n, const ReadoutParams& p, const ReadoutArrays& a, std::int16_t* __restrict out);
 
 }  // namespace rlg::sim::kernels

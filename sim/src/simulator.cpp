@@ -532,9 +532,9 @@ struct Simulator::Impl {
     rp.code_min = code_min;
     rp.code_max = code_max;
     rp.stride = m;
-    kernels::readout(kSamplesPerChunk, rp, er.data(), ei.data(), qr.data(), qi.data(),
-                                              W.data(), Wd.data(), pr.data(), pi.data(), rr.data(), ri.data(),
-                                              noise1.data(), noise2.data(), out.data());
+    const kernels::ReadoutArrays arrays{er.data(), ei.data(), qr.data(), qi.data(), W.data(),      Wd.data(),
+                                        pr.data(), pi.data(), rr.data(), ri.data(), noise1.data(), noise2.data()};
+    kernels::readout(kSamplesPerChunk, rp, arrays, out.data());
     if (!probe.empty()) {
       for (int s = 0; s < kSamplesPerChunk; ++s) {
         const auto j = static_cast<std::size_t>(s * m);
