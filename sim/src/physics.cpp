@@ -84,8 +84,12 @@ long double InputModel::angle_rad(long double t) const {
   if (profile_.empty()) return static_cast<long double>(rate0_) * t;
   const std::size_t n = t_.size();
   if (t >= t_[n - 1]) return cum_[n - 1] + static_cast<long double>(rate_[n - 1]) * (t - t_[n - 1]);
-  const auto it = std::upper_bound(t_.begin(), t_.end(), static_cast<double>(t));
-  const std::size_t i = it == t_.begin() ? 0 : static_cast<std::size_t>(it - t_.begin()) - 1;
+  // Segment search in long double, like the test above (a double conversion
+  // could round t onto the last knot), and never past the last segment.
+  const auto it = std::upper_bound(t_.begin(), t_.end(), t,
+                                   [](long double a, double b) { return a < static_cast<long double>(b); });
+  std::size_t i = it == t_.begin() ? 0 : static_cast<std::size_t>(it - t_.begin()) - 1;
+  if (i + 1 >= n) i = n - 2;
   const long double h = static_cast<long double>(t_[i + 1]) - t_[i];
   const long double tau = t - t_[i];
   const long double slope = (static_cast<long double>(rate_[i + 1]) - rate_[i]) / h;
@@ -97,7 +101,8 @@ double InputModel::rate_rad_per_s(double t) const {
   const std::size_t n = t_.size();
   if (t >= t_[n - 1]) return rate_[n - 1];
   const auto it = std::upper_bound(t_.begin(), t_.end(), t);
-  const std::size_t i = it == t_.begin() ? 0 : static_cast<std::size_t>(it - t_.begin()) - 1;
+  std::size_t i = it == t_.begin() ? 0 : static_cast<std::size_t>(it - t_.begin()) - 1;
+  if (i + 1 >= n) i = n - 2;
   const double f = (t - t_[i]) / (t_[i + 1] - t_[i]);
   return rate_[i] + f * (rate_[i + 1] - rate_[i]);
 }
@@ -107,7 +112,8 @@ double InputModel::rate_slope_rad_per_s2(double t) const {
   const std::size_t n = t_.size();
   if (t >= t_[n - 1]) return 0.0;
   const auto it = std::upper_bound(t_.begin(), t_.end(), t);
-  const std::size_t i = it == t_.begin() ? 0 : static_cast<std::size_t>(it - t_.begin()) - 1;
+  std::size_t i = it == t_.begin() ? 0 : static_cast<std::size_t>(it - t_.begin()) - 1;
+  if (i + 1 >= n) i = n - 2;
   return (rate_[i + 1] - rate_[i]) / (t_[i + 1] - t_[i]);
 }
 
