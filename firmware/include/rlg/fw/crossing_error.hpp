@@ -61,6 +61,21 @@ struct CrossingResult {
   bool valid;
 };
 
+/// Scaling and overflow (W <= 1024, 14-bit codes, |phase excursion| < 128 fringes):
+/// - window phases: int32 Q.24 fringes, unwrapped in an int64 Q.32 sum (no
+///   rounding accumulates); the fit uses phases relative to the centre.
+/// - weights: int32 scaled so the largest |w_k| < 2^22 (shift[k] bits);
+///   w * phase < 2^22 * 2^31, summed over <= 2049 points: < 2^64 worst case,
+///   < 2^56 for the +-4 fringes a turnaround window spans. a_k: Q.24 fringes.
+/// - vertex u: Q.30 in [-1, 1]; products a_k * u < 2^56.
+/// - t0: Q.16 samples (int64: 2^47 samples, 2.2 years at 2 MHz).
+/// - S = W * 2^44 / sqrt(curvature_q24 * 2^32): Q.16 samples, < 2^26.
+/// - P terms: S_q16 * sin_q30 >> 30, Q.16 samples (|P| < 2^26 per crossing).
+/// - dither-free term: (H_q16 << 20) / W is Q.36 (< 2^50 for H < 2^14
+///   samples), * 2^17 / (pi in Q.29) gives Q.24, squared >> 24 stays Q.24
+///   (< 2^36), times the curvature (< 2^28) >> 16 adds Q.32 fringes.
+/// Truncating shifts round towards minus infinity; all of it is integer.
+///
 /// Analyse the window centred on sample `centre` (its entries, and W more on
 /// either side for re-centring, must be in the ring). `count_now` (the x4
 /// count of the newest sample) restores the full counts from the ring's low

@@ -80,7 +80,10 @@ inline void frontend_accumulate(FrontEndState& st, std::int16_t ch1, std::int16_
 /// Returns true when a solve was attempted (its result valid or not).
 bool frontend_step(FrontEndState& st);
 
-/// Corrected sin psi and cos psi of one sample, q30.
+/// Corrected sin psi and cos psi of one sample, q30. Scaling: (x * 256 - off)
+/// is Q.8 codes (< 2^24 for 16-bit codes), times gain (< 2^31) < 2^55, >> 16
+/// gives q30 (|s| <= ~1.1 * 2^30 with noise); the quadrature term
+/// (y * sec + s * tan) < 2^62 before >> 30. Results saturate to int32.
 inline void frontend_apply(const FrontEndCorrection& c, std::int16_t ch1, std::int16_t ch2, std::int32_t& s_q30,
                            std::int32_t& c_q30) {
   const std::int64_t s = ((static_cast<std::int64_t>(ch1) * 256 - c.off1_q8) * c.gain1) >> 16;

@@ -23,6 +23,12 @@
 
 namespace rlg::fw {
 
+/// Scaling: times Q.16 samples (int64); X Q.24 counts (int64: +-5e11 counts,
+/// 1.6 years of 10^4 counts/s); Y, Z Q.16 samples. The interpolation
+/// fraction f = ((t - ta) << 30) / (tb - ta) is Q.30 with t - ta < 2^33
+/// (Q.16 of a 2^17-sample interval); (value difference) * f needs the
+/// difference below 2^33: a half period's change of X (< 2^31 at 128
+/// counts) and of acc (< 2^27) fit. The boxcar sums M <= 16 values (+4 bits).
 struct SyncSample {
   std::int64_t t_q16;  ///< sample index, Q.16
   std::int64_t x_q24;  ///< dither-free angle, counts Q.24

@@ -16,7 +16,7 @@
 namespace rlg::fw {
 
 struct UpDownCounterState {
-  std::int64_t count_x4 = 0;   ///< counts (quarter fringes) since start
+  std::int64_t count_x4 = 0;   ///< counts (quarter fringes) since start; int64 never wraps (10^6 counts/s for 2.9e5 years)
   std::uint32_t quadrant = 0;  ///< 0..3, last sample's
   std::uint32_t skips = 0;     ///< two-quadrant jumps seen (each flagged)
   bool primed = false;         ///< false until the first sample set `quadrant`
