@@ -28,3 +28,16 @@ set_tests_properties(rlg_run.missing_capture PROPERTIES
 add_test(NAME rlg_run.bad_config COMMAND rlg-run --simulate paper -d 1 -r 7 -q)
 set_tests_properties(rlg_run.bad_config PROPERTIES
   PASS_REGULAR_EXPRESSION "invalid firmware configuration: sample_rate_hz \\* 1000 / output_rate_mhz is not a whole number")
+
+add_executable(test_calibration test_calibration.cpp)
+target_link_libraries(test_calibration PRIVATE rlg_host rlg::firmware rlg::sim GTest::gtest_main)
+rlg_project_options(test_calibration)
+target_compile_options(test_calibration PRIVATE -Wno-conversion -Wno-double-promotion -Wno-old-style-cast)
+gtest_discover_tests(test_calibration DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+add_test(NAME rlg_calib.from_rlg_run COMMAND ${CMAKE_COMMAND} -E env
+         sh -c "$<TARGET_FILE:rlg-run> --simulate paper -d 70 -o ${out}/cal_records.csv -q && $<TARGET_FILE:rlg-calib> ${out}/cal_records.csv --arcsec-per-count 0.60555 -o ${out}/calibration.json")
+set_tests_properties(rlg_calib.from_rlg_run PROPERTIES
+  PASS_REGULAR_EXPRESSION "lock-in 1[01][0-9]\\.[0-9]+ deg/h .*offset angle (29|30)\\.[0-9]+ deg")
+add_test(NAME rlg_calib.bad_records COMMAND rlg-calib ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
+set_tests_properties(rlg_calib.bad_records PROPERTIES PASS_REGULAR_EXPRESSION "bad records: .*CMakeLists.txt:2: expected the header")

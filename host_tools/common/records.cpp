@@ -1,0 +1,90 @@
+#include "records.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+namespace rlg::host {
+
+namespace {
+
+constexpr const char* kHeader = "sequence,t_end_s,x_counts,y_samples,z_samples,status,crossings";
+
+double parse_number(const std::string& s, const std::string& where, const char* field) {
+  if (s.empty()) throw RecordsError(fmt::format("{}: field {} is empty", where, field));
+  char* end = nullptr;
+  errno = 0;
+  const double v = s.rfind("0x", 0) == 0 ? static_cast<double>(std::strtoull(s.c_str(), &end, 16)) : std::strtod(s.c_str(), &end);
+  if (end == s.c_str() || *end != '\0' || errno == ERANGE) {
+    throw RecordsError(fmt::format("{}: field {} is not a number: \"{}\"", where, field, s));
+  }
+  if (!std::isfinite(v)) throw RecordsError(fmt::format("{}: field {} is not finite: \"{}\"", where, field, s));
+  return v;
+}
+
+std::optional<double> find_after(const std::string& line, const std::string& key) {
+  const auto p = line.find(key);
+  if (p == std::string::npos) return std::nullopt;
+  return std::strtod(line.c_str() + p + key.size(), nullptr);
+}
+
+}  // namespace
+
+RecordsFile read_records(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw RecordsError(fmt::format("{}: cannot open", file.string()));
+  RecordsFile out;
+  std::string line;
+  int lineno = 0;
+  bool header = false;
+  const char* names[] = {"sequence", "t_end_s", "x_counts", "y_samples", "z_samples", "status", "crossings"};
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string where = fmt::format("{}:{}", file.string(), lineno);
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      if (!out.sample_rate_hz) out.sample_rate_hz = find_after(line, "sample rate ");
+      if (!out.output_rate_hz) {
+        const auto p = line.find(" records/s");
+        if (p != std::string::npos) {
+          const auto q = line.rfind(' ', p - 1);
+          out.output_rate_hz = std::strtod(line.c_str() + q + 1, nullptr);
+        }
+      }
+      continue;
+    }
+    if (!header) {
+      if (line != kHeader) {
+        throw RecordsError(fmt::format("{}: expected the header \"{}\", got \"{}\"", where, kHeader, line));
+      }
+      header = true;
+      continue;
+    }
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    if (cells.size() != 7) {
+      throw RecordsError(fmt::format("{}: expected 7 fields, found {} (truncated line?)", where, cells.size()));
+    }
+    double v[7];
+    for (int i = 0; i < 7; ++i) v[i] = parse_number(cells[static_cast<std::size_t>(i)], where, names[i]);
+    Record r{static_cast<std::uint32_t>(v[0]), v[1], v[2], v[3], v[4], static_cast<std::uint32_t>(v[5]),
+             static_cast<std::uint32_t>(v[6])};
+    if (!out.records.empty() && r.sequence != out.records.back().sequence + 1) {
+      throw RecordsError(fmt::format("{}: sequence {} does not follow {} (records missing or out of order)", where,
+                                     r.sequence, out.records.back().sequence));
+    }
+    out.records.push_back(r);
+  }
+  if (!header) throw RecordsError(fmt::format("{}: no header line \"{}\" (empty or not a records file)", file.string(), kHeader));
+  return out;
+}
+
+}  // namespace rlg::host

@@ -1,0 +1,40 @@
+// Output records as the host tools read them: the CSV rlg-run writes (and
+// rlg-canlog will write). Every refusal names the file and the line.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace rlg::host {
+
+class RecordsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Record {
+  std::uint32_t sequence;
+  double t_end_s;
+  double x_counts;
+  double y_samples;
+  double z_samples;
+  std::uint32_t status;
+  std::uint32_t crossings;
+};
+
+struct RecordsFile {
+  std::vector<Record> records;
+  std::optional<double> sample_rate_hz;  ///< from the "# rlg-run records" comment, if present
+  std::optional<double> output_rate_hz;
+};
+
+/// Read a records CSV. Refuses a wrong header, a short or long line, a
+/// field that is not a finite number, and a sequence that is not
+/// increasing by one, each with "file:line: reason".
+RecordsFile read_records(const std::filesystem::path& file);
+
+}  // namespace rlg::host

@@ -1,0 +1,73 @@
+// rlg-calib: estimate the lock-in compensation coefficients a and b from
+// output records (paper eqs. 7-8) and write the calibration file.
+#include <cmath>
+#include <fstream>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "calibration.hpp"
+#include "records.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Calibrate the lock-in compensation: covariance regression of X on Y and Z (paper eqs. 7-8), giving a, b, "
+               "the lock-in and the offset angle; writes a calibration file for the firmware."};
+  std::string records_file, out = "calibration.json", sidecar;
+  double fs = 0, arcsec_per_count = 0, min_span = 60;
+  bool refuse_flagged = false;
+  app.add_option("records", records_file, "records CSV from rlg-run (or rlg-canlog)")->required();
+  app.add_option("-o,--out", out, "calibration file to write")->capture_default_str();
+  app.add_option("--fs", fs, "ADC sample rate, Hz (default: from the records' header)");
+  app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor, arcsec per count (1/4 fringe), for the lock-in in deg/h");
+  app.add_option("--capture", sidecar, "capture sidecar: takes the scale factor from it");
+  app.add_option("--min-span", min_span, "shortest calibration accepted, s")->capture_default_str();
+  app.add_flag("--refuse-flagged", refuse_flagged, "refuse records with status flags instead of leaving them out");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const rlg::host::RecordsFile rf = rlg::host::read_records(records_file);
+    rlg::host::CalibrationOptions opt;
+    opt.sample_rate_hz = fs > 0 ? fs : rf.sample_rate_hz.value_or(0.0);
+    opt.min_span_s = min_span;
+    opt.exclude_flagged = !refuse_flagged;
+    if (arcsec_per_count > 0) opt.arcsec_per_count = arcsec_per_count;
+    if (!sidecar.empty()) {
+      std::ifstream in(sidecar);
+      if (!in) throw std::runtime_error(fmt::format("{}: cannot open the capture sidecar", sidecar));
+      const auto j = nlohmann::json::parse(in);
+      opt.arcsec_per_count = j.at("derived").at("fringe_arcsec").get<double>() / 4.0;
+    }
+    const rlg::host::Calibration c = rlg::host::calibrate(rf.records, opt);
+    const auto a_q40 = static_cast<long long>(std::llround(c.a * 1099511627776.0));
+    const auto b_q40 = static_cast<long long>(std::llround(c.b * 1099511627776.0));
+    nlohmann::json j = {
+        {"a", c.a}, {"b", c.b}, {"a_se", c.a_se}, {"b_se", c.b_se},
+        {"a_q40", a_q40}, {"b_q40", b_q40},
+        {"fixed_point", "G_q24 = X_q24 - ((a_q40 * Y_q16 + b_q40 * Z_q16) >> 32); a, b in counts per sample unit"},
+        {"lockin_beat_rad_per_s", c.lockin_beat_rad_per_s},
+        {"offset_angle_deg", c.offset_angle_deg},
+        {"explained_fraction", c.explained_fraction},
+        {"records_used", c.records_used}, {"records_excluded", c.records_excluded},
+        {"span_s", c.span_s}, {"sample_rate_hz", opt.sample_rate_hz}, {"records_file", records_file}};
+    if (c.lockin_deg_per_h) j["lockin_deg_per_h"] = *c.lockin_deg_per_h;
+    std::ofstream(out) << j.dump(2) << "\n";
+    fmt::print("rlg-calib: {} records over {:.0f} s ({} flagged left out)\n", c.records_used, c.span_s, c.records_excluded);
+    fmt::print("  a = {:.6e} +- {:.1e}, b = {:.6e} +- {:.1e} counts per sample unit\n", c.a, c.a_se, c.b, c.b_se);
+    fmt::print("  lock-in {} ({:.3f} rad/s of beat), offset angle {:.3f} deg; a Y + b Z explains {:.2f} % of var(X)\n",
+               c.lockin_deg_per_h ? fmt::format("{:.3f} deg/h", *c.lockin_deg_per_h) : std::string("(give --arcsec-per-count for deg/h)"),
+               c.lockin_beat_rad_per_s, c.offset_angle_deg, 100.0 * c.explained_fraction);
+    fmt::print("  wrote {}\n", out);
+  } catch (const rlg::host::RecordsError& e) {
+    fmt::print(stderr, "rlg-calib: bad records: {}\n", e.what());
+    return 2;
+  } catch (const rlg::host::CalibrationError& e) {
+    fmt::print(stderr, "rlg-calib: cannot calibrate: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "rlg-calib: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

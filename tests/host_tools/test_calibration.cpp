@@ -1,0 +1,139 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include "../firmware/fw_sim_harness.hpp"
+#include "calibration.hpp"
+#include "records.hpp"
+#include "rlg/sim/scenario.hpp"
+
+using namespace rlg::host;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+/// a, b (counts per sample unit) of a gyro with lock-in W_L (rad/s of beat) and offset angle beta.
+void paper_ab(double wl, double beta_deg, double fs_hz, double& a, double& b) {
+  const double beta = beta_deg * kPi / 180.0;
+  a = wl * std::sin(beta + kPi / 4) * 4 / (2 * kPi) / fs_hz;
+  b = wl * std::cos(beta + kPi / 4) * 4 / (2 * kPi) / fs_hz;
+}
+
+std::vector<Record> synthetic(double a, double b, double noise, std::size_t n, std::uint32_t seed) {
+  std::mt19937 g(seed);
+  std::normal_distribution<double> N(0, 1);
+  std::vector<Record> r;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double y = 2000 * N(g), z = 2000 * N(g);
+    r.push_back({static_cast<std::uint32_t>(i), 1.0 + i, 11.8 + a * y + b * z + noise * N(g), y, z, 0, 718});
+  }
+  return r;
+}
+
+std::string error_of(const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / "rlg_records_test.csv";
+  std::ofstream(p) << text;
+  try {
+    (void)read_records(p);
+  } catch (const RecordsError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+}  // namespace
+
+TEST(Calibration, RecoversAAndBWithHonestStandardErrors) {
+  double a = 0, b = 0;
+  paper_ab(282.742, 30.0, 2e6, a, b);
+  CalibrationOptions opt;
+  opt.sample_rate_hz = 2e6;
+  opt.arcsec_per_count = 2.42219 / 4;
+  int within = 0;
+  for (std::uint32_t seed = 1; seed <= 40; ++seed) {
+    const Calibration c = calibrate(synthetic(a, b, 0.005, 1800, seed), opt);
+    within += std::fabs(c.a - a) < 2 * c.a_se && std::fabs(c.b - b) < 2 * c.b_se;
+    if (seed == 1) {
+      EXPECT_NEAR(*c.lockin_deg_per_h, 109.0, 0.5);
+      EXPECT_NEAR(c.offset_angle_deg, 30.0, 0.3);
+      EXPECT_NEAR(c.a_se, 0.005 / (2000 * std::sqrt(1800.0)), 5e-8);  // sigma / (sigma_Y sqrt(n))
+      EXPECT_GT(c.explained_fraction, 0.99);
+      EXPECT_EQ(c.records_used, 1800u);
+    }
+  }
+  EXPECT_GE(within, 30);  // ~2-sigma coverage of both: about 36 of 40
+}
+
+TEST(Calibration, RefusesWhatCannotBeCalibrated) {
+  CalibrationOptions opt;
+  opt.sample_rate_hz = 2e6;
+  auto msg = [&](const std::vector<Record>& r) {
+    try {
+      (void)calibrate(r, opt);
+    } catch (const CalibrationError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(msg(synthetic(1e-4, 2e-5, 0.02, 30, 1)).find("too short"), std::string::npos);
+  auto flat = synthetic(1e-4, 2e-5, 0.02, 600, 2);
+  for (auto& r : flat) r.y_samples = r.z_samples = 0;
+  EXPECT_NE(msg(flat).find("singular"), std::string::npos);
+  auto flagged = synthetic(1e-4, 2e-5, 0.02, 600, 3);
+  flagged[10].status = 0x0001;
+  flagged[20].status = 0x0200;
+  const Calibration c = calibrate(flagged, opt);
+  EXPECT_EQ(c.records_excluded, 2u);
+  EXPECT_EQ(c.records_used, 598u);
+  opt.exclude_flagged = false;
+  EXPECT_NE(msg(flagged).find("record 10 has status 0x0001"), std::string::npos);
+  opt.sample_rate_hz = 0;
+  EXPECT_NE(msg(flagged).find("sample rate"), std::string::npos);
+}
+
+TEST(Records, BadFilesAreRefusedWithTheLine) {
+  const std::string head = "# rlg-run records: x; sample rate 2000000 Hz, 14 bit, dither 359.000 Hz, 1 records/s\n"
+                           "sequence,t_end_s,x_counts,y_samples,z_samples,status,crossings\n";
+  const std::string ok = head + "0,2.0,11.3,-4097.6,-1576.1,0x0000,718\n1,3.0,11.7,-646.5,1177.4,0x0000,718\n";
+  const fs::path p = fs::temp_directory_path() / "rlg_records_ok.csv";
+  std::ofstream(p) << ok;
+  const RecordsFile rf = read_records(p);
+  ASSERT_EQ(rf.records.size(), 2u);
+  EXPECT_DOUBLE_EQ(*rf.sample_rate_hz, 2e6);
+  EXPECT_DOUBLE_EQ(*rf.output_rate_hz, 1.0);
+  EXPECT_NE(error_of(head + "0,2.0,11.3,-4097.6\n").find(":3: expected 7 fields, found 4 (truncated line?)"), std::string::npos);
+  EXPECT_NE(error_of(head + "0,2.0,nan,-4097.6,-1576.1,0x0000,718\n").find(":3: field x_counts is not finite"), std::string::npos);
+  EXPECT_NE(error_of(head + "0,2.0,abc,-4097.6,-1576.1,0x0000,718\n").find(":3: field x_counts is not a number: \"abc\""),
+            std::string::npos);
+  EXPECT_NE(error_of("seq,x\n0,1\n").find(":1: expected the header"), std::string::npos);
+  EXPECT_NE(error_of(head + "0,2.0,1,1,1,0x0,1\n2,3.0,1,1,1,0x0,1\n").find(":4: sequence 2 does not follow 0"),
+            std::string::npos);
+  EXPECT_NE(error_of("").find("no header line"), std::string::npos);
+}
+
+TEST(Calibration, FirmwareRecordsOfTheSimulatedGyroGiveItsLockInAndOffsetAngle) {
+  // Two minutes of the paper gyro through the firmware: the calibration must
+  // find 109 deg/h and 30 deg (a wrong sign convention would not).
+  rlg::sim::Scenario s = rlg::sim::load_scenario("paper");
+  s.duration_s = 122;
+  const auto h = rlg::test::run_firmware(s, rlg::test::config_for(s));
+  std::vector<Record> recs;
+  for (const auto& r : h.records) {
+    recs.push_back({r.sequence, r.end_sample / h.fs, r.x_q24 / 16777216.0, r.y_q16 / 65536.0, r.z_q16 / 65536.0, r.status,
+                    r.crossings});
+  }
+  CalibrationOptions opt;
+  opt.sample_rate_hz = h.fs;
+  opt.arcsec_per_count = h.derived.fringe_arcsec / 4;
+  const Calibration c = calibrate(recs, opt);
+  std::printf("lock-in %.3f deg/h, offset angle %.3f deg, from %zu records\n", *c.lockin_deg_per_h, c.offset_angle_deg,
+              c.records_used);
+  EXPECT_NEAR(*c.lockin_deg_per_h / 109.0, 1.0, 0.02);
+  EXPECT_NEAR(c.offset_angle_deg, 30.0, 1.0);
+}
