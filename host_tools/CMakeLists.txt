@@ -10,7 +10,7 @@ rlg_project_options(rlg-run)
 install(TARGETS rlg-run RUNTIME DESTINATION bin)
 
 # Host-side analysis shared by the programs (records files, calibration).
-add_library(rlg_host STATIC common/records.cpp common/calibration.cpp)
+add_library(rlg_host STATIC common/records.cpp common/calibration.cpp common/allan.cpp)
 target_include_directories(rlg_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(rlg_host PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
 rlg_project_options(rlg_host)
@@ -19,3 +19,8 @@ add_executable(rlg-calib rlg-calib/main.cpp)
 target_link_libraries(rlg-calib PRIVATE rlg_host CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 rlg_project_options(rlg-calib)
 install(TARGETS rlg-calib RUNTIME DESTINATION bin)
+
+add_executable(rlg-allan rlg-allan/main.cpp)
+target_link_libraries(rlg-allan PRIVATE rlg_host CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+rlg_project_options(rlg-allan)
+install(TARGETS rlg-allan RUNTIME DESTINATION bin)

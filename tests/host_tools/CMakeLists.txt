@@ -41,3 +41,9 @@ set_tests_properties(rlg_calib.from_rlg_run PROPERTIES
   PASS_REGULAR_EXPRESSION "lock-in 1[01][0-9]\\.[0-9]+ deg/h .*offset angle (29|30)\\.[0-9]+ deg")
 add_test(NAME rlg_calib.bad_records COMMAND rlg-calib ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
 set_tests_properties(rlg_calib.bad_records PROPERTIES PASS_REGULAR_EXPRESSION "bad records: .*CMakeLists.txt:2: expected the header")
+
+add_executable(test_allan test_allan.cpp)
+target_link_libraries(test_allan PRIVATE rlg_host GTest::gtest_main)
+rlg_project_options(test_allan)
+target_compile_options(test_allan PRIVATE -Wno-conversion -Wno-double-promotion)
+gtest_discover_tests(test_allan DISCOVERY_TIMEOUT 60)
