@@ -15,6 +15,7 @@ const char* status_text(Status s) {
     case Status::HysteresisOutOfRange: return "hysteresis_counts out of range [4, 64]";
     case Status::BlockTooLong: return "block longer than kMaxBlockSamples";
     case Status::BoxcarOutOfRange: return "sync_boxcar out of range [1, 16], or longer than an output period";
+    case Status::CompensationOutOfRange: return "compensation a or b beyond +-2e-3 counts per sample unit (a_q40, b_q40 beyond +-2199023255)";
   }
   return "unknown status";
 }
@@ -43,6 +44,12 @@ Status validate(const PipelineConfig& cfg, DerivedConfig& out) {
     return Status::BoxcarOutOfRange;
   }
   out.boxcar = cfg.sync_boxcar;
+  // |a|, |b| < 2e-3 counts per sample unit keeps eq. 6 inside int64 (compensation.hpp).
+  constexpr std::int64_t kMaxCoef = 2'199'023'255LL;  // 2e-3 * 2^40
+  if (cfg.compensation.a_q40 > kMaxCoef || cfg.compensation.a_q40 < -kMaxCoef || cfg.compensation.b_q40 > kMaxCoef ||
+      cfg.compensation.b_q40 < -kMaxCoef) {
+    return Status::CompensationOutOfRange;
+  }
   out.code_max = (1 << (cfg.adc_bits - 1)) - 1;
   out.code_min = -(1 << (cfg.adc_bits - 1));
   return Status::Ok;

@@ -24,7 +24,8 @@ void emit(PipelineState& st, const SyncOutput& o) {
   st.crossings_slot[slot] = 0;
   if (o.first) return;  // the base instant: no record
   if (o.from_counter) status |= status_bits::kNoTurnaroundSync;
-  OutputRecord r{st.sequence++, o.instant, o.x_q24, o.y_q16, o.z_q16, status, crossings};
+  OutputRecord r{st.sequence++, o.instant, o.x_q24, o.y_q16, o.z_q16,
+                 compensate(st.cfg.compensation, o.x_q24, o.y_q16, o.z_q16), status, crossings};
   if (st.on_record) st.on_record(st.record_context, r);
 }
 

@@ -12,7 +12,7 @@ namespace rlg::host {
 
 namespace {
 
-constexpr const char* kHeader = "sequence,t_end_s,x_counts,y_samples,z_samples,status,crossings";
+constexpr const char* kHeader = "sequence,t_end_s,x_counts,y_samples,z_samples,g_counts,status,crossings";
 
 double parse_number(const std::string& s, const std::string& where, const char* field) {
   if (s.empty()) throw RecordsError(fmt::format("{}: field {} is empty", where, field));
@@ -41,7 +41,7 @@ RecordsFile read_records(const std::filesystem::path& file) {
   std::string line;
   int lineno = 0;
   bool header = false;
-  const char* names[] = {"sequence", "t_end_s", "x_counts", "y_samples", "z_samples", "status", "crossings"};
+  const char* names[] = {"sequence", "t_end_s", "x_counts", "y_samples", "z_samples", "g_counts", "status", "crossings"};
   while (std::getline(in, line)) {
     ++lineno;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -70,13 +70,13 @@ RecordsFile read_records(const std::filesystem::path& file) {
     std::string cell;
     while (std::getline(ss, cell, ',')) cells.push_back(cell);
     if (!line.empty() && line.back() == ',') cells.emplace_back();
-    if (cells.size() != 7) {
-      throw RecordsError(fmt::format("{}: expected 7 fields, found {} (truncated line?)", where, cells.size()));
+    if (cells.size() != 8) {
+      throw RecordsError(fmt::format("{}: expected 8 fields, found {} (truncated line?)", where, cells.size()));
     }
-    double v[7];
-    for (int i = 0; i < 7; ++i) v[i] = parse_number(cells[static_cast<std::size_t>(i)], where, names[i]);
-    Record r{static_cast<std::uint32_t>(v[0]), v[1], v[2], v[3], v[4], static_cast<std::uint32_t>(v[5]),
-             static_cast<std::uint32_t>(v[6])};
+    double v[8];
+    for (int i = 0; i < 8; ++i) v[i] = parse_number(cells[static_cast<std::size_t>(i)], where, names[i]);
+    Record r{static_cast<std::uint32_t>(v[0]), v[1], v[2], v[3], v[4], v[5], static_cast<std::uint32_t>(v[6]),
+             static_cast<std::uint32_t>(v[7])};
     if (!out.records.empty() && r.sequence != out.records.back().sequence + 1) {
       throw RecordsError(fmt::format("{}: sequence {} does not follow {} (records missing or out of order)", where,
                                      r.sequence, out.records.back().sequence));

@@ -22,6 +22,7 @@ struct Record {
   double x_counts;
   double y_samples;
   double z_samples;
+  double g_counts;   ///< G = X - a Y - b Z as the firmware made it (= X without a calibration)
   std::uint32_t status;
   std::uint32_t crossings;
 };

@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
   std::string records_file, calibration, sidecar, out = "allan.json";
   double arcsec_per_count = 0;
   app.add_option("records", records_file, "records CSV from rlg-run")->required();
-  app.add_option("--calibration", calibration, "calibration file from rlg-calib: also analyse G");
+  app.add_option("--calibration", calibration, "calibration file from rlg-calib: also analyse G = X - a Y - b Z "
+                 "(without it, G is analysed when the records carry a compensated G)");
   app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor, arcsec per count (1/4 fringe)");
   app.add_option("--capture", sidecar, "capture sidecar: takes the scale factor from it");
   app.add_option("-o,--out", out, "results as JSON")->capture_default_str();
@@ -45,6 +46,12 @@ int main(int argc, char** argv) {
       a = j.at("a").get<double>();
       b = j.at("b").get<double>();
     }
+    // Without a calibration file, the records' own G (from a compensating
+    // firmware) is analysed when it differs from X.
+    bool recorded_g = false;
+    if (!with_g) {
+      for (const auto& r : rf.records) recorded_g = recorded_g || r.g_counts != r.x_counts;
+    }
     std::vector<double> x, g;
     std::size_t flagged = 0;
     double tau0 = 0;
@@ -56,7 +63,7 @@ int main(int argc, char** argv) {
         continue;
       }
       x.push_back(r.x_counts);
-      g.push_back(r.x_counts - a * r.y_samples - b * r.z_samples);
+      g.push_back(recorded_g ? r.g_counts : r.x_counts - a * r.y_samples - b * r.z_samples);
     }
     if (!(tau0 > 0) || x.size() < 5) {
       fmt::print(stderr, "rlg-allan: {} usable records: too few for an Allan deviation\n", x.size());
@@ -96,7 +103,7 @@ int main(int argc, char** argv) {
       j[name] = r;
     };
     analyse("X", x);
-    if (with_g) analyse("G", g);
+    if (with_g || recorded_g) analyse("G", g);
     std::ofstream(out) << j.dump(2) << "\n";
     fmt::print("\nrlg-allan: wrote {}\n", out);
   } catch (const rlg::host::RecordsError& e) {

@@ -30,9 +30,10 @@ struct Sinks {
 
 void write_record(void* ctx, const rlg::fw::OutputRecord& r) {
   auto* s = static_cast<Sinks*>(ctx);
-  std::fprintf(s->records, "%u,%.9f,%.9f,%.6f,%.6f,0x%04x,%u\n", r.sequence, static_cast<double>(r.end_sample) / s->fs,
-               static_cast<double>(r.x_q24) / 16777216.0, static_cast<double>(r.y_q16) / 65536.0,
-               static_cast<double>(r.z_q16) / 65536.0, r.status, r.crossings);
+  std::fprintf(s->records, "%u,%.9f,%.9f,%.6f,%.6f,%.9f,0x%04x,%u\n", r.sequence,
+               static_cast<double>(r.end_sample) / s->fs, static_cast<double>(r.x_q24) / 16777216.0,
+               static_cast<double>(r.y_q16) / 65536.0, static_cast<double>(r.z_q16) / 65536.0,
+               static_cast<double>(r.g_q24) / 16777216.0, r.status, r.crossings);
   ++s->n_records;
   s->status_seen |= r.status;
 }
@@ -109,7 +110,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> overrides;
   double fs = 0, full_scale = 1.0, duration = 0, dither_hz = 0, output_rate = 1.0;
   int bits = 0, boxcar = 1, window = 0;
-  std::string out = "records.csv", crossings_out, sync = "turnaround";
+  std::string out = "records.csv", crossings_out, sync = "turnaround", calibration;
   bool no_interp = false, quiet = false;
   auto* src_group = app.add_option_group("source", "where the samples come from (exactly one)");
   src_group->add_option("--capture", capture, "capture sidecar (capture.json), as rlg-sim writes");
@@ -128,6 +129,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"turnaround", "midway"}));
   app.add_option("--boxcar", boxcar, "sync low-pass: boxcar over this many turnarounds [1, 16]")->capture_default_str();
   app.add_option("--window", window, "crossing window half width, samples (default 160 us worth)");
+  app.add_option("--calibration", calibration, "calibration file from rlg-calib: the records then carry G = X - a Y - b Z");
   app.add_flag("--no-interpolation", no_interp, "counter only (quarter-fringe counts), no sub-count interpolation");
   app.add_option("-o,--out", out, "records CSV")->capture_default_str();
   app.add_option("--crossings", crossings_out, "also write every analysed crossing to this CSV");
@@ -175,6 +177,17 @@ int main(int argc, char** argv) {
     cfg.sync = sync == "midway" ? rlg::fw::SyncMethod::MidwayPhase : rlg::fw::SyncMethod::Turnaround;
     cfg.sync_boxcar = static_cast<std::uint8_t>(boxcar < 1 || boxcar > 255 ? 0 : boxcar);
     cfg.window_half_width = static_cast<std::uint16_t>(window);
+    if (!calibration.empty()) {
+      std::ifstream cin_(calibration);
+      if (!cin_) {
+        fmt::print(stderr, "rlg-run: cannot open the calibration {}\n", calibration);
+        return 2;
+      }
+      const auto cj = nlohmann::json::parse(cin_);
+      cfg.compensation.a_q40 = cj.at("a_q40").get<std::int64_t>();
+      cfg.compensation.b_q40 = cj.at("b_q40").get<std::int64_t>();
+      cfg.compensation.enabled = true;
+    }
 
     Sinks sinks;
     sinks.fs = fs;
@@ -189,9 +202,11 @@ int main(int argc, char** argv) {
                  "# x_counts: dither-free angle increment in counts (1 count = 1/4 fringe), with its fraction\n"
                  "# y_samples, z_samples: increments of acc1, acc2 (sum of the eq. 5 P1, P2 terms; sqrt(2 pi/psi'') in "
                  "samples times a photodiode value)\n"
+                 "# g_counts: G = X - a Y - b Z (paper eq. 6) with the calibration %s\n"
                  "# status: bit flags (see README); crossings: crossings analysed in the period\n"
-                 "sequence,t_end_s,x_counts,y_samples,z_samples,status,crossings\n",
-                 what.c_str(), fs, bits, dither_hz, output_rate, sync.c_str(), no_interp ? "off" : "on");
+                 "sequence,t_end_s,x_counts,y_samples,z_samples,g_counts,status,crossings\n",
+                 what.c_str(), fs, bits, dither_hz, output_rate, sync.c_str(), no_interp ? "off" : "on",
+                 calibration.empty() ? "(none: G = X)" : calibration.c_str());
     if (!crossings_out.empty()) {
       sinks.crossings = std::fopen(crossings_out.c_str(), "w");
       if (!sinks.crossings) {

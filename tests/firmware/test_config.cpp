@@ -43,8 +43,9 @@ TEST(Config, EachInvalidFieldIsRefusedWithItsReason) {
   EXPECT_EQ(validate(with([](auto& c) { c.window_half_width = 1000; }), d), Status::WindowOutOfRange);  // > quarter half cycle
   EXPECT_EQ(validate(with([](auto& c) { c.hysteresis_counts = 2; }), d), Status::HysteresisOutOfRange);
   EXPECT_EQ(validate(with([](auto& c) { c.sync_boxcar = 0; }), d), Status::BoxcarOutOfRange);
+  EXPECT_EQ(validate(with([](auto& c) { c.compensation.a_q40 = 3'000'000'000LL; }), d), Status::CompensationOutOfRange);
   EXPECT_EQ(validate(with([](auto& c) { c.sync_boxcar = 2; c.output_rate_mhz = 1'000'000; }), d), Status::BoxcarOutOfRange);
   std::set<std::string> texts;
-  for (int s = 0; s <= static_cast<int>(Status::BoxcarOutOfRange); ++s) texts.insert(status_text(static_cast<Status>(s)));
-  EXPECT_EQ(texts.size(), static_cast<std::size_t>(Status::BoxcarOutOfRange) + 1);  // every reason has its own text
+  for (int s = 0; s <= static_cast<int>(Status::CompensationOutOfRange); ++s) texts.insert(status_text(static_cast<Status>(s)));
+  EXPECT_EQ(texts.size(), static_cast<std::size_t>(Status::CompensationOutOfRange) + 1);  // every reason has its own text
 }

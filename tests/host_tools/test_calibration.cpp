@@ -31,7 +31,8 @@ std::vector<Record> synthetic(double a, double b, double noise, std::size_t n, s
   std::vector<Record> r;
   for (std::size_t i = 0; i < n; ++i) {
     const double y = 2000 * N(g), z = 2000 * N(g);
-    r.push_back({static_cast<std::uint32_t>(i), 1.0 + i, 11.8 + a * y + b * z + noise * N(g), y, z, 0, 718});
+    const double x = 11.8 + a * y + b * z + noise * N(g);
+    r.push_back({static_cast<std::uint32_t>(i), 1.0 + i, x, y, z, x, 0, 718});
   }
   return r;
 }
@@ -99,20 +100,20 @@ TEST(Calibration, RefusesWhatCannotBeCalibrated) {
 
 TEST(Records, BadFilesAreRefusedWithTheLine) {
   const std::string head = "# rlg-run records: x; sample rate 2000000 Hz, 14 bit, dither 359.000 Hz, 1 records/s\n"
-                           "sequence,t_end_s,x_counts,y_samples,z_samples,status,crossings\n";
-  const std::string ok = head + "0,2.0,11.3,-4097.6,-1576.1,0x0000,718\n1,3.0,11.7,-646.5,1177.4,0x0000,718\n";
+                           "sequence,t_end_s,x_counts,y_samples,z_samples,g_counts,status,crossings\n";
+  const std::string ok = head + "0,2.0,11.3,-4097.6,-1576.1,11.3,0x0000,718\n1,3.0,11.7,-646.5,1177.4,11.7,0x0000,718\n";
   const fs::path p = fs::temp_directory_path() / "rlg_records_ok.csv";
   std::ofstream(p) << ok;
   const RecordsFile rf = read_records(p);
   ASSERT_EQ(rf.records.size(), 2u);
   EXPECT_DOUBLE_EQ(*rf.sample_rate_hz, 2e6);
   EXPECT_DOUBLE_EQ(*rf.output_rate_hz, 1.0);
-  EXPECT_NE(error_of(head + "0,2.0,11.3,-4097.6\n").find(":3: expected 7 fields, found 4 (truncated line?)"), std::string::npos);
-  EXPECT_NE(error_of(head + "0,2.0,nan,-4097.6,-1576.1,0x0000,718\n").find(":3: field x_counts is not finite"), std::string::npos);
-  EXPECT_NE(error_of(head + "0,2.0,abc,-4097.6,-1576.1,0x0000,718\n").find(":3: field x_counts is not a number: \"abc\""),
+  EXPECT_NE(error_of(head + "0,2.0,11.3,-4097.6\n").find(":3: expected 8 fields, found 4 (truncated line?)"), std::string::npos);
+  EXPECT_NE(error_of(head + "0,2.0,nan,-4097.6,-1576.1,1,0x0000,718\n").find(":3: field x_counts is not finite"), std::string::npos);
+  EXPECT_NE(error_of(head + "0,2.0,abc,-4097.6,-1576.1,1,0x0000,718\n").find(":3: field x_counts is not a number: \"abc\""),
             std::string::npos);
   EXPECT_NE(error_of("seq,x\n0,1\n").find(":1: expected the header"), std::string::npos);
-  EXPECT_NE(error_of(head + "0,2.0,1,1,1,0x0,1\n2,3.0,1,1,1,0x0,1\n").find(":4: sequence 2 does not follow 0"),
+  EXPECT_NE(error_of(head + "0,2.0,1,1,1,1,0x0,1\n2,3.0,1,1,1,1,0x0,1\n").find(":4: sequence 2 does not follow 0"),
             std::string::npos);
   EXPECT_NE(error_of("").find("no header line"), std::string::npos);
 }
@@ -125,8 +126,8 @@ TEST(Calibration, FirmwareRecordsOfTheSimulatedGyroGiveItsLockInAndOffsetAngle) 
   const auto h = rlg::test::run_firmware(s, rlg::test::config_for(s));
   std::vector<Record> recs;
   for (const auto& r : h.records) {
-    recs.push_back({r.sequence, r.end_sample / h.fs, r.x_q24 / 16777216.0, r.y_q16 / 65536.0, r.z_q16 / 65536.0, r.status,
-                    r.crossings});
+    recs.push_back({r.sequence, r.end_sample / h.fs, r.x_q24 / 16777216.0, r.y_q16 / 65536.0, r.z_q16 / 65536.0,
+                    r.g_q24 / 16777216.0, r.status, r.crossings});
   }
   CalibrationOptions opt;
   opt.sample_rate_hz = h.fs;
@@ -136,4 +137,25 @@ TEST(Calibration, FirmwareRecordsOfTheSimulatedGyroGiveItsLockInAndOffsetAngle) 
               c.records_used);
   EXPECT_NEAR(*c.lockin_deg_per_h / 109.0, 1.0, 0.02);
   EXPECT_NEAR(c.offset_angle_deg, 30.0, 1.0);
+
+  // The firmware compensating with that calibration (eq. 6 in fixed point):
+  // G is exactly X - a Y - b Z to a count's 2^-24, and far quieter than X.
+  auto cfg = rlg::test::config_for(s);
+  cfg.compensation.a_q40 = std::llround(c.a * 1099511627776.0);
+  cfg.compensation.b_q40 = std::llround(c.b * 1099511627776.0);
+  cfg.compensation.enabled = true;
+  s.seed += 1;  // another run of the same gyro
+  s.duration_s = 62;
+  const auto hg = rlg::test::run_firmware(s, cfg);
+  double sx = 0, sx2 = 0, sg = 0, sg2 = 0;
+  int n = 0;
+  for (const auto& r : hg.records) {
+    if (r.status != 0) continue;
+    const double x = r.x_q24 / 16777216.0, g = r.g_q24 / 16777216.0;
+    EXPECT_NEAR(g, x - c.a * r.y_q16 / 65536.0 - c.b * r.z_q16 / 65536.0, 1e-5);
+    sx += x; sx2 += x * x; sg += g; sg2 += g * g; ++n;
+  }
+  const double vx = sx2 / n - (sx / n) * (sx / n), vg = sg2 / n - (sg / n) * (sg / n);
+  std::printf("per-second std: X %.4f counts, G %.4f counts\n", std::sqrt(vx), std::sqrt(vg));
+  EXPECT_LT(std::sqrt(vg), std::sqrt(vx) / 10);
 }

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "rlg/fw/compensation.hpp"
 #include "rlg/fw/status.hpp"
 
 namespace rlg::fw {
@@ -33,6 +34,7 @@ struct PipelineConfig {
   bool interpolation = true;                    ///< sub-count phase interpolation of the counter
   std::uint8_t sync_boxcar = 1;                 ///< sync low-pass: boxcar over this many turnarounds, [1, 16]
   SyncMethod sync = SyncMethod::Turnaround;
+  CompensationConfig compensation{};            ///< a and b of eq. 6 (from rlg-calib)
 };
 
 /// Values derived from a valid configuration.

@@ -11,6 +11,7 @@ struct OutputRecord {
   std::int64_t x_q24;         ///< X: dither-free angle increment, counts (1/4 fringe), Q.24
   std::int64_t y_q16;         ///< Y: increment of acc1 over the period, samples, Q.16
   std::int64_t z_q16;         ///< Z: increment of acc2, samples, Q.16
+  std::int64_t g_q24;         ///< G = X - a Y - b Z (eq. 6), counts Q.24; = X without a calibration
   std::uint32_t status;       ///< status_bits
   std::uint32_t crossings;    ///< crossings analysed in the period
 };

@@ -19,6 +19,7 @@ enum class Status : std::uint8_t {
   HysteresisOutOfRange,      ///< turnaround hysteresis not in [4, 64] counts
   BlockTooLong,              ///< a block longer than kMaxBlockSamples was passed
   BoxcarOutOfRange,          ///< sync_boxcar not in [1, 16] or longer than an output period
+  CompensationOutOfRange,    ///< |a| or |b| of eq. 6 too large for the fixed-point product
 };
 
 const char* status_text(Status s);
