@@ -6,6 +6,7 @@ add_library(rlg_firmware STATIC
   src/frontend_filter.cpp
   src/crossing_error.cpp
   src/sync_lowpass.cpp
+  src/calibration_estimator.cpp
   src/pipeline.cpp)
 add_library(rlg::firmware ALIAS rlg_firmware)
 target_include_directories(rlg_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -24,8 +24,10 @@ void emit(PipelineState& st, const SyncOutput& o) {
   st.crossings_slot[slot] = 0;
   if (o.first) return;  // the base instant: no record
   if (o.from_counter) status |= status_bits::kNoTurnaroundSync;
+  if (status == 0) estimator_add(st.estimator, o.x_q24, o.y_q16, o.z_q16, st.compensation);
+  if (st.cfg.estimator.enabled && !st.estimator.valid) status |= status_bits::kEstimating;
   OutputRecord r{st.sequence++, o.instant, o.x_q24, o.y_q16, o.z_q16,
-                 compensate(st.cfg.compensation, o.x_q24, o.y_q16, o.z_q16), status, crossings};
+                 compensate(st.compensation, o.x_q24, o.y_q16, o.z_q16), status, crossings};
   if (st.on_record) st.on_record(st.record_context, r);
 }
 
@@ -98,6 +100,8 @@ Status pipeline_init(PipelineState& st, const PipelineConfig& cfg, RecordCallbac
   trigger_init(st.trigger, cfg.hysteresis_counts);
   st.acc = AccumulatorState{};
   sync_init(st.sync, d.output_period_samples, d.boxcar);
+  estimator_init(st.estimator, cfg.estimator);
+  st.compensation = cfg.compensation;
   st.n_next = 0;
   st.n_pending = 0;
   st.last_t0_q16 = 0;

@@ -53,7 +53,8 @@ std::string status_names(std::uint32_t s) {
       {sb::kSignalLossCh2, "signal_loss_ch2"}, {sb::kDitherStopped, "dither_stopped"},
       {sb::kAboveDitherBias, "above_dither_bias"}, {sb::kSampleGap, "sample_gap"},
       {sb::kCounterSkip, "counter_skip"},   {sb::kFrontEndNotReady, "front_end_not_ready"},
-      {sb::kCrossingRejected, "crossing_rejected"}, {sb::kNoTurnaroundSync, "no_turnaround_sync"}};
+      {sb::kCrossingRejected, "crossing_rejected"}, {sb::kNoTurnaroundSync, "no_turnaround_sync"},
+      {sb::kEstimating, "estimating"}};
   std::string out;
   for (const auto& [bit, name] : names) {
     if (s & bit) out += (out.empty() ? "" : ", ") + std::string(name);
@@ -130,6 +131,10 @@ int main(int argc, char** argv) {
   app.add_option("--boxcar", boxcar, "sync low-pass: boxcar over this many turnarounds [1, 16]")->capture_default_str();
   app.add_option("--window", window, "crossing window half width, samples (default 160 us worth)");
   app.add_option("--calibration", calibration, "calibration file from rlg-calib: the records then carry G = X - a Y - b Z");
+  std::uint32_t estimate_window = 0, estimate_slices = 8;
+  app.add_option("--estimate", estimate_window,
+                 "on-device estimation of a and b over a sliding window of this many records (e.g. 600 at 1 Hz)");
+  app.add_option("--estimate-slices", estimate_slices, "the window slides in this many steps [1, 16]")->capture_default_str();
   app.add_flag("--no-interpolation", no_interp, "counter only (quarter-fringe counts), no sub-count interpolation");
   app.add_option("-o,--out", out, "records CSV")->capture_default_str();
   app.add_option("--crossings", crossings_out, "also write every analysed crossing to this CSV");
@@ -177,6 +182,15 @@ int main(int argc, char** argv) {
     cfg.sync = sync == "midway" ? rlg::fw::SyncMethod::MidwayPhase : rlg::fw::SyncMethod::Turnaround;
     cfg.sync_boxcar = static_cast<std::uint8_t>(boxcar < 1 || boxcar > 255 ? 0 : boxcar);
     cfg.window_half_width = static_cast<std::uint16_t>(window);
+    if (estimate_window > 0) {
+      if (estimate_slices < 1 || estimate_slices > 16 || estimate_window / estimate_slices < 2) {
+        fmt::print(stderr, "rlg-run: --estimate-slices must be in [1, 16] and leave at least 2 records per slice\n");
+        return 2;
+      }
+      cfg.estimator.enabled = true;
+      cfg.estimator.sub_windows = estimate_slices;
+      cfg.estimator.sub_records = estimate_window / estimate_slices;
+    }
     if (!calibration.empty()) {
       std::ifstream cin_(calibration);
       if (!cin_) {

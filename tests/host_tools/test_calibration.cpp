@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <string>
 
@@ -158,4 +159,56 @@ TEST(Calibration, FirmwareRecordsOfTheSimulatedGyroGiveItsLockInAndOffsetAngle) 
   const double vx = sx2 / n - (sx / n) * (sx / n), vg = sg2 / n - (sg / n) * (sg / n);
   std::printf("per-second std: X %.4f counts, G %.4f counts\n", std::sqrt(vx), std::sqrt(vg));
   EXPECT_LT(std::sqrt(vg), std::sqrt(vx) / 10);
+}
+
+TEST(Calibration, OnDeviceEstimateAgreesWithRlgCalibOnTheSameRecords) {
+  rlg::sim::Scenario s = rlg::sim::load_scenario("paper");
+  s.duration_s = 200;
+  auto cfg = rlg::test::config_for(s);
+  cfg.estimator.enabled = true;
+  cfg.estimator.sub_records = 20;
+  cfg.estimator.sub_windows = 8;  // 160-record window, a solve every 20 records
+  rlg::sim::Simulator simulator(s);
+  auto st = std::make_unique<rlg::fw::PipelineState>();
+  std::vector<rlg::fw::OutputRecord> recs;
+  ASSERT_EQ(rlg::fw::pipeline_init(*st, cfg, [](void* c, const rlg::fw::OutputRecord& r) {
+              static_cast<std::vector<rlg::fw::OutputRecord>*>(c)->push_back(r);
+            }, &recs), rlg::fw::Status::Ok);
+  std::vector<std::int16_t> buf(2 * 1024);
+  for (std::int64_t done = 0; done < simulator.total_samples(); done += 1024) {
+    simulator.generate(buf);
+    rlg::fw::pipeline_process(*st, buf.data(), 1024, static_cast<std::uint64_t>(done));
+  }
+  ASSERT_TRUE(st->estimator.valid);
+  // The records it was fed (clean but for its own "estimating" flag), and the last window.
+  std::vector<Record> fed;
+  for (const auto& r : recs) {
+    if ((r.status & ~rlg::fw::status_bits::kEstimating) != 0) continue;
+    fed.push_back({r.sequence, r.end_sample / s.sample_rate_hz, r.x_q24 / 16777216.0, r.y_q16 / 65536.0,
+                   r.z_q16 / 65536.0, r.g_q24 / 16777216.0, 0, r.crossings});
+  }
+  const std::size_t last_solve = fed.size() / 20 * 20;
+  ASSERT_GE(last_solve, 160u);
+  const std::vector<Record> window(fed.begin() + static_cast<std::ptrdiff_t>(last_solve - 160),
+                                   fed.begin() + static_cast<std::ptrdiff_t>(last_solve));
+  CalibrationOptions opt;
+  opt.sample_rate_hz = s.sample_rate_hz;
+  const Calibration c = calibrate(window, opt);
+  std::printf("on-device a %.6e b %.6e, rlg-calib a %.6e b %.6e (%u solves)\n", st->estimator.a, st->estimator.b, c.a, c.b,
+              st->estimator.solves);
+  EXPECT_NEAR(st->estimator.a / c.a, 1.0, 1e-3);
+  EXPECT_NEAR(st->estimator.b / c.b, 1.0, 1e-3);
+  // After the first solve the records are compensated: G much quieter than X
+  // (G has its own mean: a Y + b Z need not average to zero).
+  double sx = 0, sx2 = 0, sg = 0, sg2 = 0;
+  int n = 0;
+  for (const auto& r : recs) {
+    if (r.status != 0) continue;
+    const double x = r.x_q24 / 16777216.0, g = r.g_q24 / 16777216.0;
+    sx += x; sx2 += x * x; sg += g; sg2 += g * g;
+    ++n;
+  }
+  ASSERT_GT(n, 20);
+  const double vx = sx2 / n - (sx / n) * (sx / n), vg = sg2 / n - (sg / n) * (sg / n);
+  EXPECT_LT(vg, vx / 50);
 }

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "rlg/fw/calibration_estimator.hpp"
 #include "rlg/fw/compensation.hpp"
 #include "rlg/fw/status.hpp"
 
@@ -35,6 +36,7 @@ struct PipelineConfig {
   std::uint8_t sync_boxcar = 1;                 ///< sync low-pass: boxcar over this many turnarounds, [1, 16]
   SyncMethod sync = SyncMethod::Turnaround;
   CompensationConfig compensation{};            ///< a and b of eq. 6 (from rlg-calib)
+  EstimatorConfig estimator{};                  ///< on-device estimation of a and b (replaces `compensation` once solved)
 };
 
 /// Values derived from a valid configuration.

@@ -38,6 +38,8 @@ struct PipelineState {
   TurnaroundTriggerState trigger;
   AccumulatorState acc;
   SyncLowpassState sync;
+  CalibrationEstimatorState estimator;
+  CompensationConfig compensation;      ///< in force: from the configuration, or the estimator
 
   std::uint64_t n_next;                 ///< index of the next sample expected
   struct Pending {

@@ -37,6 +37,7 @@ inline constexpr std::uint32_t kCounterSkip = 1U << 6;       ///< a two-quadrant
 inline constexpr std::uint32_t kFrontEndNotReady = 1U << 7;  ///< offsets/gains not yet estimated (start-up)
 inline constexpr std::uint32_t kCrossingRejected = 1U << 8;  ///< a crossing analysis failed its checks
 inline constexpr std::uint32_t kNoTurnaroundSync = 1U << 9;  ///< record made from the raw counter (no turnarounds bracket it)
+inline constexpr std::uint32_t kEstimating = 1U << 10;       ///< on-device estimation of a, b still filling its first window (G = X or the configured a, b)
 }  // namespace status_bits
 
 }  // namespace rlg::fw
