@@ -1,19 +1,20 @@
 # Programs a person runs.
-add_executable(rlg-sim rlg-sim/main.cpp)
-target_link_libraries(rlg-sim PRIVATE rlg::sim CLI11::CLI11 fmt::fmt)
-rlg_project_options(rlg-sim)
-install(TARGETS rlg-sim RUNTIME DESTINATION bin)
-
-add_executable(rlg-run rlg-run/main.cpp)
-target_link_libraries(rlg-run PRIVATE rlg::firmware rlg_hal_replay rlg_hal_sim CLI11::CLI11 fmt::fmt)
-rlg_project_options(rlg-run)
-install(TARGETS rlg-run RUNTIME DESTINATION bin)
 
 # Host-side analysis shared by the programs (records files, calibration).
 add_library(rlg_host STATIC common/records.cpp common/calibration.cpp common/allan.cpp)
 target_include_directories(rlg_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(rlg_host PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
 rlg_project_options(rlg_host)
+
+add_executable(rlg-sim rlg-sim/main.cpp)
+target_link_libraries(rlg-sim PRIVATE rlg::sim CLI11::CLI11 fmt::fmt)
+rlg_project_options(rlg-sim)
+install(TARGETS rlg-sim RUNTIME DESTINATION bin)
+
+add_executable(rlg-run rlg-run/main.cpp)
+target_link_libraries(rlg-run PRIVATE rlg::firmware rlg_hal_replay rlg_hal_sim rlg_host CLI11::CLI11 fmt::fmt)
+rlg_project_options(rlg-run)
+install(TARGETS rlg-run RUNTIME DESTINATION bin)
 
 add_executable(rlg-calib rlg-calib/main.cpp)
 target_link_libraries(rlg-calib PRIVATE rlg_host CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
@@ -24,3 +25,8 @@ add_executable(rlg-allan rlg-allan/main.cpp)
 target_link_libraries(rlg-allan PRIVATE rlg_host CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 rlg_project_options(rlg-allan)
 install(TARGETS rlg-allan RUNTIME DESTINATION bin)
+
+add_executable(rlg-paper rlg-paper/main.cpp)
+target_link_libraries(rlg-paper PRIVATE rlg::firmware rlg_hal_replay rlg_hal_sim rlg_host CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+rlg_project_options(rlg-paper)
+install(TARGETS rlg-paper RUNTIME DESTINATION bin)

@@ -69,31 +69,42 @@ std::vector<AdevPoint> overlapping_adev(const std::vector<double>& rate, double 
 
 std::optional<ArwFit> fit_arw(const std::vector<AdevPoint>& adev, double tol) {
   if (adev.size() < 2) return std::nullopt;
-  std::size_t end = 1;  // points [0, end) are in the white-rate region
-  while (end < adev.size()) {
-    const double slope = std::log(adev[end].adev / adev[end - 1].adev) / std::log(adev[end].tau_s / adev[end - 1].tau_s);
-    if (std::fabs(slope + 0.5) > tol) break;
-    ++end;
+  // The longest run of consecutive segments whose slope is within tol of -1/2
+  // (white angle noise or quantisation may own the shortest taus, rate random
+  // walk or drift the longest).
+  std::size_t best_begin = 0, best_end = 0, begin = 0;
+  for (std::size_t i = 1; i <= adev.size(); ++i) {
+    bool ok = false;
+    if (i < adev.size()) {
+      const double slope = std::log(adev[i].adev / adev[i - 1].adev) / std::log(adev[i].tau_s / adev[i - 1].tau_s);
+      ok = std::fabs(slope + 0.5) <= tol;
+    }
+    if (!ok) {
+      if (i - begin > best_end - best_begin) {
+        best_begin = begin;
+        best_end = i;
+      }
+      begin = i;
+    }
   }
-  if (end < 2) return std::nullopt;
+  if (best_end - best_begin < 2) return std::nullopt;
   // Fixed slope -1/2: log N = log(sigma) + 0.5 log(tau / 1 h), weighted by edf.
-  double sw = 0, s = 0;
-  for (std::size_t i = 0; i < end; ++i) {
+  double sw = 0, s = 0, best = 0;
+  for (std::size_t i = best_begin; i < best_end; ++i) {
     const double w = adev[i].edf;
     s += w * std::log(adev[i].adev * std::sqrt(adev[i].tau_s / 3600.0));
     sw += w;
+    best = std::max(best, adev[i].edf);
   }
   ArwFit f;
   f.arw = std::exp(s / sw);
   // The points of one curve are strongly correlated: the interval is that of
   // the best-determined single point (largest edf), not of their sum.
-  double best = 0;
-  for (std::size_t i = 0; i < end; ++i) best = std::max(best, adev[i].edf);
   f.arw_lo = f.arw * std::sqrt(best / chi2_quantile(0.8415, best));
   f.arw_hi = f.arw * std::sqrt(best / chi2_quantile(0.1585, best));
-  f.tau_min_s = adev.front().tau_s;
-  f.tau_max_s = adev[end - 1].tau_s;
-  f.points = end;
+  f.tau_min_s = adev[best_begin].tau_s;
+  f.tau_max_s = adev[best_end - 1].tau_s;
+  f.points = best_end - best_begin;
   return f;
 }
 

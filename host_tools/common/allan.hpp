@@ -24,9 +24,8 @@ struct AdevPoint {
 std::vector<AdevPoint> overlapping_adev(const std::vector<double>& rate, double tau0_s, std::vector<std::size_t> ms = {});
 
 /// Angle random walk from the white-rate (slope -1/2) region: the longest run
-/// of points from the shortest tau whose local slopes stay within
-/// [-0.5 - tol, -0.5 + tol], fitted with the slope fixed at -1/2 (weighted by
-/// edf). `arw` is the fitted line read at tau = 1 h: with the rate in deg/h,
+/// of consecutive points whose local slopes stay within [-0.5 - tol, -0.5 +
+/// tol], fitted with the slope fixed at -1/2 (weighted by edf). `arw` is the fitted line read at tau = 1 h: with the rate in deg/h,
 /// it is in deg/sqrt(h).
 struct ArwFit {
   double arw = 0;

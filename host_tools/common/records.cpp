@@ -34,6 +34,13 @@ std::optional<double> find_after(const std::string& line, const std::string& key
 
 }  // namespace
 
+const char* const kRecordsHeader = kHeader;
+
+std::string record_line(const Record& r) {
+  return fmt::format("{},{:.9f},{:.9f},{:.6f},{:.6f},{:.9f},0x{:04x},{}", r.sequence, r.t_end_s, r.x_counts, r.y_samples,
+                     r.z_samples, r.g_counts, r.status, r.crossings);
+}
+
 RecordsFile read_records(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw RecordsError(fmt::format("{}: cannot open", file.string()));

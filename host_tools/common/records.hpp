@@ -33,6 +33,10 @@ struct RecordsFile {
   std::optional<double> output_rate_hz;
 };
 
+/// The CSV header line and one record's line (no newline), as rlg-run writes them.
+extern const char* const kRecordsHeader;
+std::string record_line(const Record& r);
+
 /// Read a records CSV. Refuses a wrong header, a short or long line, a
 /// field that is not a finite number, and a sequence that is not
 /// increasing by one, each with "file:line: reason".

@@ -15,6 +15,7 @@
 #include "capture_format.hpp"
 #include "replay_adc_source.hpp"
 #include "rlg/fw/pipeline.hpp"
+#include "records.hpp"
 #include "rlg/sim/scenario.hpp"
 #include "sim_adc_source.hpp"
 
@@ -30,10 +31,15 @@ struct Sinks {
 
 void write_record(void* ctx, const rlg::fw::OutputRecord& r) {
   auto* s = static_cast<Sinks*>(ctx);
-  std::fprintf(s->records, "%u,%.9f,%.9f,%.6f,%.6f,%.9f,0x%04x,%u\n", r.sequence,
-               static_cast<double>(r.end_sample) / s->fs, static_cast<double>(r.x_q24) / 16777216.0,
-               static_cast<double>(r.y_q16) / 65536.0, static_cast<double>(r.z_q16) / 65536.0,
-               static_cast<double>(r.g_q24) / 16777216.0, r.status, r.crossings);
+  const rlg::host::Record h{r.sequence,
+                            static_cast<double>(r.end_sample) / s->fs,
+                            static_cast<double>(r.x_q24) / 16777216.0,
+                            static_cast<double>(r.y_q16) / 65536.0,
+                            static_cast<double>(r.z_q16) / 65536.0,
+                            static_cast<double>(r.g_q24) / 16777216.0,
+                            r.status,
+                            r.crossings};
+  std::fprintf(s->records, "%s\n", rlg::host::record_line(h).c_str());
   ++s->n_records;
   s->status_seen |= r.status;
 }
@@ -218,9 +224,9 @@ int main(int argc, char** argv) {
                  "samples times a photodiode value)\n"
                  "# g_counts: G = X - a Y - b Z (paper eq. 6) with the calibration %s\n"
                  "# status: bit flags (see README); crossings: crossings analysed in the period\n"
-                 "sequence,t_end_s,x_counts,y_samples,z_samples,g_counts,status,crossings\n",
+                 "%s\n",
                  what.c_str(), fs, bits, dither_hz, output_rate, sync.c_str(), no_interp ? "off" : "on",
-                 calibration.empty() ? "(none: G = X)" : calibration.c_str());
+                 calibration.empty() ? "(none: G = X)" : calibration.c_str(), rlg::host::kRecordsHeader);
     if (!crossings_out.empty()) {
       sinks.crossings = std::fopen(crossings_out.c_str(), "w");
       if (!sinks.crossings) {

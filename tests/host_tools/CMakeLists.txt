@@ -47,3 +47,7 @@ target_link_libraries(test_allan PRIVATE rlg_host GTest::gtest_main)
 rlg_project_options(test_allan)
 target_compile_options(test_allan PRIVATE -Wno-conversion -Wno-double-promotion)
 gtest_discover_tests(test_allan DISCOVERY_TIMEOUT 60)
+
+add_test(NAME rlg_paper.short_experiment COMMAND rlg-paper -d 120 -o ${out}/paper)
+set_tests_properties(rlg_paper.short_experiment PROPERTIES
+  PASS_REGULAR_EXPRESSION "ARW before compensation, deg/rt h +[0-9.]+e-03 .*lock-in true, deg/h +109.00")

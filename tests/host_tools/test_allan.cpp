@@ -72,3 +72,21 @@ TEST(Allan, MatchesTheDefinitionOnASmallSeries) {
   EXPECT_DOUBLE_EQ(ad[0].adev, std::sqrt(3.125));
   EXPECT_DOUBLE_EQ(ad[1].adev, std::sqrt(2.5625));
 }
+
+TEST(Allan, ArwRegionIsFoundBehindWhiteAngleNoise) {
+  // White angle noise (slope -1) owns the short taus, white rate noise the long ones.
+  std::mt19937 g(13);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<double> y(16384);
+  double prev = 0;
+  for (auto& v : y) {
+    const double angle = 0.3 * n(g);  // crosses over to the white rate near tau = 100 s
+    v = 0.05 * n(g) + (angle - prev);  // rate = white + derivative of white angle
+    prev = angle;
+  }
+  const auto ad = overlapping_adev(y, 1.0);
+  const auto arw = fit_arw(ad);
+  ASSERT_TRUE(arw);
+  EXPECT_GT(arw->tau_min_s, 100.0);
+  EXPECT_NEAR(arw->arw / (0.05 / 60.0), 1.0, 0.3);
+}

@@ -1,0 +1,190 @@
+// rlg-paper: the paper's experiment end to end. Simulate the gyro (or replay
+// a capture) -> firmware, host-in-the-loop -> records -> calibration (eqs.
+// 7-8) -> compensation (eq. 6) -> Allan analysis, and the table the paper
+// reports, with its values beside ours; report.json next to the records.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "allan.hpp"
+#include "calibration.hpp"
+#include "capture_format.hpp"
+#include "records.hpp"
+#include "replay_adc_source.hpp"
+#include "rlg/fw/pipeline.hpp"
+#include "rlg/sim/scenario.hpp"
+#include "rlg/sim/units.hpp"
+#include "sim_adc_source.hpp"
+
+namespace {
+
+struct Collected {
+  std::vector<rlg::host::Record> records;
+  double fs = 0;
+};
+
+void on_record(void* ctx, const rlg::fw::OutputRecord& r) {
+  auto* c = static_cast<Collected*>(ctx);
+  c->records.push_back({r.sequence, static_cast<double>(r.end_sample) / c->fs, static_cast<double>(r.x_q24) / 16777216.0,
+                        static_cast<double>(r.y_q16) / 65536.0, static_cast<double>(r.z_q16) / 65536.0,
+                        static_cast<double>(r.g_q24) / 16777216.0, r.status, r.crossings});
+}
+
+template <typename Source>
+void run_firmware(Source& src, const rlg::fw::PipelineConfig& cfg, Collected& out, const std::string& what) {
+  auto st = std::make_unique<rlg::fw::PipelineState>();
+  const auto status = rlg::fw::pipeline_init(*st, cfg, on_record, &out);
+  if (status != rlg::fw::Status::Ok) throw std::runtime_error(fmt::format("firmware configuration: {}", rlg::fw::status_text(status)));
+  std::vector<std::int16_t> buf(2 * rlg::fw::kMaxBlockSamples);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = t0;
+  std::uint64_t done = 0;
+  for (;;) {
+    const auto r = src.read(buf);
+    if (r.pairs) rlg::fw::pipeline_process(*st, buf.data(), r.pairs, r.first_sample);
+    done += r.pairs;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last > std::chrono::milliseconds(500) || r.end) {
+      last = now;
+      const double secs = static_cast<double>(done) / out.fs;
+      const double wall = std::chrono::duration<double>(now - t0).count();
+      fmt::print(stderr, "\rrlg-paper: {} {:5.1f} %, {:.0f} s of gyro time, {:.1f}x real time ", what,
+                 100.0 * static_cast<double>(done) / static_cast<double>(src.total_pairs()), secs, secs / wall);
+    }
+    if (r.end) break;
+  }
+  fmt::print(stderr, "\n");
+}
+
+std::optional<double> arw_of(const std::vector<double>& rate_deg_h, double tau0, std::vector<rlg::host::AdevPoint>* pts,
+                             rlg::host::ArwFit* fit) {
+  *pts = rlg::host::overlapping_adev(rate_deg_h, tau0);
+  const auto f = rlg::host::fit_arw(*pts);
+  if (!f) return std::nullopt;
+  *fit = *f;
+  return f->arw;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"The paper's experiment end to end: simulate (or replay) -> firmware -> records -> calibration -> "
+               "compensation -> Allan analysis, and the paper's table with our values beside it."};
+  std::string scenario = "paper-noisy", capture, out_dir = "out/paper-experiment";
+  std::vector<std::string> overrides;
+  double duration = 600, arcsec_per_count = 0;
+  app.add_option("-s,--scenario", scenario, "scenario to simulate (default paper-noisy: the paper's gyro with its "
+                 "intrinsic noise)")->capture_default_str();
+  app.add_option("--set", overrides, "override a scenario field");
+  app.add_option("-d,--duration", duration, "simulated seconds (3600 reproduces the paper's hour)")->capture_default_str();
+  app.add_option("--capture", capture, "replay this capture (sidecar) instead of simulating; true values then unknown");
+  app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor for a capture without one in its sidecar");
+  app.add_option("-o,--out", out_dir, "output folder")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    std::filesystem::create_directories(out_dir);
+    rlg::fw::PipelineConfig cfg;
+    Collected col;
+    std::optional<double> lockin_true, offset_true, intrinsic;
+    double dither_hz = 0;
+    if (capture.empty()) {
+      std::filesystem::path base;
+      nlohmann::json doc = rlg::sim::scenario_document(scenario, &base);
+      for (const auto& o : overrides) rlg::sim::apply_override(doc, o);
+      doc["duration_s"] = duration;
+      const rlg::sim::Scenario sc = rlg::sim::parse_scenario(doc, base);
+      const auto d = rlg::sim::derive(sc);
+      arcsec_per_count = d.fringe_arcsec / 4;
+      lockin_true = sc.lockin_deg_per_h;
+      offset_true = sc.offset_angle_deg;
+      intrinsic = sc.intrinsic_arw_deg_per_rt_h;
+      col.fs = sc.sample_rate_hz;
+      dither_hz = sc.dither_frequency_hz;
+      cfg.sample_rate_hz = static_cast<std::uint32_t>(sc.sample_rate_hz);
+      cfg.dither_frequency_mhz = static_cast<std::uint32_t>(std::lround(dither_hz * 1000));
+      cfg.adc_bits = static_cast<std::uint8_t>(sc.adc_bits);
+      rlg::hal::SimAdcSource src(sc);
+      run_firmware(src, cfg, col, fmt::format("simulating \"{}\" through the firmware", sc.name));
+    } else {
+      const auto info = rlg::hal::read_capture_info(capture);
+      if (info.sidecar.contains("derived")) arcsec_per_count = info.sidecar["derived"].value("fringe_arcsec", 0.0) / 4;
+      if (!(arcsec_per_count > 0)) throw std::runtime_error("the capture has no scale factor: give --arcsec-per-count");
+      col.fs = info.sample_rate_hz;
+      dither_hz = info.dither_frequency_hz.value_or(0);
+      if (!(dither_hz > 0)) throw std::runtime_error("the capture does not say its dither frequency");
+      cfg.sample_rate_hz = static_cast<std::uint32_t>(info.sample_rate_hz);
+      cfg.dither_frequency_mhz = static_cast<std::uint32_t>(std::lround(dither_hz * 1000));
+      cfg.adc_bits = static_cast<std::uint8_t>(info.bits);
+      rlg::hal::ReplayAdcSource src(info);
+      run_firmware(src, cfg, col, "replaying the capture through the firmware");
+    }
+    // Records, calibration, compensation.
+    {
+      std::ofstream rec(std::filesystem::path(out_dir) / "records.csv");
+      rec << "# rlg-paper records; sample rate " << col.fs << " Hz, 1 records/s\n" << rlg::host::kRecordsHeader << "\n";
+      for (const auto& r : col.records) rec << rlg::host::record_line(r) << "\n";
+    }
+    rlg::host::CalibrationOptions opt;
+    opt.sample_rate_hz = col.fs;
+    opt.arcsec_per_count = arcsec_per_count;
+    const rlg::host::Calibration cal = rlg::host::calibrate(col.records, opt);
+    std::vector<double> x, g;
+    for (const auto& r : col.records) {
+      if (r.status != 0) continue;
+      x.push_back(r.x_counts * arcsec_per_count);  // arcsec per 1 s = deg/h
+      g.push_back((r.x_counts - cal.a * r.y_samples - cal.b * r.z_samples) * arcsec_per_count);
+    }
+    std::vector<rlg::host::AdevPoint> ax, ag;
+    rlg::host::ArwFit fx{}, fg{};
+    const auto arw_x = arw_of(x, 1.0, &ax, &fx);
+    const auto arw_g = arw_of(g, 1.0, &ag, &fg);
+    // The table.
+    fmt::print("\nThe paper's experiment ({:.0f} s of records; Fan et al. 2023 used 1 h of a real gyro)\n", cal.span_s);
+    fmt::print("  {:<34} {:>14} {:>14}\n", "", "this run", "paper");
+    auto cell = [](const std::optional<double>& v, const char* f) { return v ? fmt::format(fmt::runtime(f), *v) : std::string("-"); };
+    fmt::print("  {:<34} {:>14} {:>14}\n", "ARW before compensation, deg/rt h", cell(arw_x, "{:.3e}"), "1.53e-03");
+    fmt::print("  {:<34} {:>14} {:>14}\n", "ARW after compensation, deg/rt h", cell(arw_g, "{:.3e}"), "3.14e-04");
+    std::optional<double> ratio;
+    if (arw_x && arw_g) ratio = *arw_x / *arw_g;
+    fmt::print("  {:<34} {:>14} {:>14}\n", "ratio", cell(ratio, "{:.2f}"), "4.87");
+    fmt::print("  {:<34} {:>14} {:>14}\n", "lock-in estimated, deg/h", cell(cal.lockin_deg_per_h, "{:.2f}"), "109");
+    fmt::print("  {:<34} {:>14} {:>14}\n", "lock-in true, deg/h", cell(lockin_true, "{:.2f}"), "-");
+    fmt::print("  {:<34} {:>14} {:>14}\n", "offset angle estimated, deg", fmt::format("{:.2f}", cal.offset_angle_deg), "-");
+    fmt::print("  {:<34} {:>14} {:>14}\n", "offset angle true, deg", cell(offset_true, "{:.2f}"), "-");
+    if (intrinsic && *intrinsic > 0) fmt::print("  (intrinsic white rate noise of the simulated gyro: {:.2e} deg/rt h)\n", *intrinsic);
+    if (arw_x) fmt::print("  ARW fits over tau {:.0f} to {:.0f} s (X), ", fx.tau_min_s, fx.tau_max_s);
+    if (arw_g) fmt::print("{:.0f} to {:.0f} s (G)", fg.tau_min_s, fg.tau_max_s);
+    fmt::print("\n");
+    nlohmann::json rep = {{"records", col.records.size()}, {"span_s", cal.span_s},
+                          {"a", cal.a}, {"b", cal.b}, {"a_se", cal.a_se}, {"b_se", cal.b_se},
+                          {"lockin_deg_h", cal.lockin_deg_per_h.value_or(0.0)}, {"offset_angle_deg", cal.offset_angle_deg},
+                          {"paper", {{"arw_before_deg_rt_h", 1.53e-3}, {"arw_after_deg_rt_h", 3.14e-4}, {"lockin_deg_h", 109.0}}}};
+    if (arw_x) rep["arw_before_deg_rt_h"] = *arw_x;
+    if (arw_g) rep["arw_after_deg_rt_h"] = *arw_g;
+    if (lockin_true) rep["lockin_true_deg_h"] = *lockin_true;
+    if (offset_true) rep["offset_angle_true_deg"] = *offset_true;
+    nlohmann::json adev = nlohmann::json::array();
+    for (std::size_t i = 0; i < ax.size(); ++i) {
+      adev.push_back({{"tau_s", ax[i].tau_s}, {"x", ax[i].adev}, {"x_lo", ax[i].lo}, {"x_hi", ax[i].hi},
+                      {"g", i < ag.size() ? ag[i].adev : 0.0}, {"g_lo", i < ag.size() ? ag[i].lo : 0.0},
+                      {"g_hi", i < ag.size() ? ag[i].hi : 0.0}});
+    }
+    rep["adev_deg_h"] = adev;
+    std::ofstream(std::filesystem::path(out_dir) / "report.json") << rep.dump(2) << "\n";
+    fmt::print("rlg-paper: wrote {}/records.csv and report.json\n", out_dir);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "rlg-paper: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}
