@@ -15,6 +15,9 @@ include(EmbedText)
 
 option(RLG_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(RLG_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# Python with host_tools/python/requirements.txt installed (plots, the
+# allantools cross-check); the README's commands create it as build/venv.
+set(RLG_PYTHON "${CMAKE_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH "Python with the pinned host packages")
 
 # Host-side dependencies, all from Debian 12 packages (see README).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

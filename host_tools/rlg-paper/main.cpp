@@ -3,6 +3,7 @@
 // 7-8) -> compensation (eq. 6) -> Allan analysis, and the table the paper
 // reports, with its values beside ours; report.json next to the records.
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -90,6 +91,8 @@ int main(int argc, char** argv) {
   app.add_option("--capture", capture, "replay this capture (sidecar) instead of simulating; true values then unknown");
   app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor for a capture without one in its sidecar");
   app.add_option("-o,--out", out_dir, "output folder")->capture_default_str();
+  std::string python = RLG_PYTHON;
+  app.add_option("--python", python, "Python with the pinned plotting packages")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     std::filesystem::create_directories(out_dir);
@@ -165,7 +168,7 @@ int main(int argc, char** argv) {
     if (arw_x) fmt::print("  ARW fits over tau {:.0f} to {:.0f} s (X), ", fx.tau_min_s, fx.tau_max_s);
     if (arw_g) fmt::print("{:.0f} to {:.0f} s (G)", fg.tau_min_s, fg.tau_max_s);
     fmt::print("\n");
-    nlohmann::json rep = {{"records", col.records.size()}, {"span_s", cal.span_s},
+    nlohmann::json rep = {{"records", col.records.size()}, {"span_s", cal.span_s}, {"arcsec_per_count", arcsec_per_count},
                           {"a", cal.a}, {"b", cal.b}, {"a_se", cal.a_se}, {"b_se", cal.b_se},
                           {"lockin_deg_h", cal.lockin_deg_per_h.value_or(0.0)}, {"offset_angle_deg", cal.offset_angle_deg},
                           {"paper", {{"arw_before_deg_rt_h", 1.53e-3}, {"arw_after_deg_rt_h", 3.14e-4}, {"lockin_deg_h", 109.0}}}};
@@ -182,6 +185,14 @@ int main(int argc, char** argv) {
     rep["adev_deg_h"] = adev;
     std::ofstream(std::filesystem::path(out_dir) / "report.json") << rep.dump(2) << "\n";
     fmt::print("rlg-paper: wrote {}/records.csv and report.json\n", out_dir);
+    // Plots (Figs. 2-5) with the project's Python environment, when it is there.
+    if (!python.empty() && std::filesystem::exists(python)) {
+      const std::string cmd = fmt::format("\"{}\" \"{}\" \"{}\"", python, RLG_PLOTS_SCRIPT, out_dir);
+      if (std::system(cmd.c_str()) != 0) fmt::print(stderr, "rlg-paper: the plots failed ({})\n", cmd);
+    } else {
+      fmt::print("rlg-paper: no plots: {} not found (create it: /usr/bin/python3 -m venv build/venv && "
+                 "build/venv/bin/pip install -r host_tools/python/requirements.txt)\n", python);
+    }
   } catch (const std::exception& e) {
     fmt::print(stderr, "rlg-paper: {}\n", e.what());
     return 1;

@@ -51,3 +51,15 @@ gtest_discover_tests(test_allan DISCOVERY_TIMEOUT 60)
 add_test(NAME rlg_paper.short_experiment COMMAND rlg-paper -d 120 -o ${out}/paper)
 set_tests_properties(rlg_paper.short_experiment PROPERTIES
   PASS_REGULAR_EXPRESSION "ARW before compensation, deg/rt h +[0-9.]+e-03 .*lock-in true, deg/h +109.00")
+
+# The cross-check against allantools, with the project's Python environment.
+if(EXISTS "${RLG_PYTHON}")
+  add_test(NAME rlg_allan.equals_allantools_oadev
+           COMMAND ${RLG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_allantools.py $<TARGET_FILE:rlg-allan> ${out}/allantools)
+  set_tests_properties(rlg_allan.equals_allantools_oadev PROPERTIES PASS_REGULAR_EXPRESSION "^1 passed, 0 failed|\n1 passed, 0 failed")
+  add_test(NAME rlg_paper.plots COMMAND rlg-paper -d 70 -o ${out}/paper_plots)
+  set_tests_properties(rlg_paper.plots PROPERTIES PASS_REGULAR_EXPRESSION "fig5_allan.png")
+else()
+  message(WARNING "RLG_PYTHON (${RLG_PYTHON}) not found: the allantools cross-check and the plot test are not run "
+                  "(create it: /usr/bin/python3 -m venv build/venv && build/venv/bin/pip install -r host_tools/python/requirements.txt)")
+endif()

@@ -1,0 +1,89 @@
+#!/usr/bin/env python3
+"""Plots of a paper experiment, the way the paper shows them (Figs. 2-5).
+
+Usage: rlg_plots.py OUT_DIR   (reads OUT_DIR/records.csv and OUT_DIR/report.json)
+Writes fig2_x_before.png, fig3_y_z.png, fig4_g_after.png, fig5_allan.png.
+"""
+import csv
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def read_records(path):
+    rows = []
+    with open(path) as f:
+        lines = [ln for ln in f if not ln.startswith("#")]
+    for r in csv.DictReader(lines):
+        rows.append(r)
+    return rows
+
+
+def main(out_dir):
+    out = Path(out_dir)
+    report = json.loads((out / "report.json").read_text())
+    rec = [r for r in read_records(out / "records.csv") if int(r["status"], 16) == 0]
+    t = np.array([float(r["t_end_s"]) for r in rec])
+    x = np.array([float(r["x_counts"]) for r in rec])
+    y = np.array([float(r["y_samples"]) for r in rec])
+    z = np.array([float(r["z_samples"]) for r in rec])
+    a, b = report["a"], report["b"]
+    g = x - a * y - b * z
+    arcsec = report.get("arcsec_per_count", 1.0)
+    unit = "deg/h" if "arcsec_per_count" in report else "counts/s"
+
+    def save(fig, name):
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        print(out / name)
+
+    fig, ax = plt.subplots(figsize=(8, 3.2))
+    ax.plot(t, x * arcsec, lw=0.8)
+    ax.set(xlabel="time (s)", ylabel=f"X ({unit})", title="Fig. 2: gyro output before lock-in compensation")
+    save(fig, "fig2_x_before.png")
+
+    fig, axs = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
+    axs[0].plot(t, y, lw=0.8, color="tab:orange")
+    axs[0].set(ylabel="Y (samples)", title="Fig. 3: error sequences Y and Z")
+    axs[1].plot(t, z, lw=0.8, color="tab:green")
+    axs[1].set(xlabel="time (s)", ylabel="Z (samples)")
+    save(fig, "fig3_y_z.png")
+
+    fig, ax = plt.subplots(figsize=(8, 3.2))
+    ax.plot(t, g * arcsec, lw=0.8, color="tab:red")
+    ax.set(xlabel="time (s)", ylabel=f"G ({unit})", title="Fig. 4: gyro output after lock-in compensation")
+    save(fig, "fig4_g_after.png")
+
+    pts = report["adev_deg_h"]
+    tau = np.array([p["tau_s"] for p in pts])
+    fig, ax = plt.subplots(figsize=(6.5, 4.8))
+    for key, label, color in (("x", "before (X)", "tab:blue"), ("g", "after (G)", "tab:red")):
+        v = np.array([p[key] for p in pts])
+        lo = np.array([p[key + "_lo"] for p in pts])
+        hi = np.array([p[key + "_hi"] for p in pts])
+        ok = v > 0
+        ax.errorbar(tau[ok], v[ok], yerr=[v[ok] - lo[ok], hi[ok] - v[ok]], fmt="o-", ms=3, capsize=2, color=color,
+                    label=label)
+    for key, color in (("arw_before_deg_rt_h", "tab:blue"), ("arw_after_deg_rt_h", "tab:red")):
+        if key in report:
+            n = report[key]
+            ax.plot(tau, n * 60.0 / np.sqrt(tau), "--", color=color, lw=1,
+                    label=f"ARW {n:.2e} deg/sqrt(h)")
+    ax.set(xscale="log", yscale="log", xlabel="tau (s)", ylabel="Allan deviation (deg/h)",
+           title="Fig. 5: Allan deviation before and after compensation")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, "fig5_allan.png")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    main(sys.argv[1])
