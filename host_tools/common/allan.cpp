@@ -108,6 +108,28 @@ std::optional<ArwFit> fit_arw(const std::vector<AdevPoint>& adev, double tol) {
   return f;
 }
 
+std::optional<double> quantization_noise(const std::vector<AdevPoint>& adev, double tol) {
+  std::size_t best_begin = 0, best_end = 0, begin = 0;
+  for (std::size_t i = 1; i <= adev.size(); ++i) {
+    bool ok = false;
+    if (i < adev.size()) {
+      const double slope = std::log(adev[i].adev / adev[i - 1].adev) / std::log(adev[i].tau_s / adev[i - 1].tau_s);
+      ok = std::fabs(slope + 1.0) <= tol;
+    }
+    if (!ok) {
+      if (i - begin > best_end - best_begin) {
+        best_begin = begin;
+        best_end = i;
+      }
+      begin = i;
+    }
+  }
+  if (best_end - best_begin < 3) return std::nullopt;
+  double s = 0;
+  for (std::size_t i = best_begin; i < best_end; ++i) s += adev[i].adev * adev[i].tau_s / std::sqrt(3.0);
+  return s / static_cast<double>(best_end - best_begin);
+}
+
 std::optional<double> bias_instability(const std::vector<AdevPoint>& adev) {
   if (adev.size() < 3) return std::nullopt;
   std::size_t k = 0;

@@ -35,6 +35,12 @@ struct ArwFit {
 };
 std::optional<ArwFit> fit_arw(const std::vector<AdevPoint>& adev, double slope_tolerance = 0.15);
 
+/// Quantization (angle) noise, where the curve has a slope -1 run (at least
+/// two segments within tol of -1): Q = sigma(tau) tau / sqrt(3), averaged
+/// over that run; with the rate in deg/h and tau in s the result is in
+/// deg/h x s, i.e. arcsec. Empty when no such run.
+std::optional<double> quantization_noise(const std::vector<AdevPoint>& adev, double slope_tolerance = 0.15);
+
 /// Bias instability: the Allan deviation's minimum / 0.664, when the curve
 /// has a minimum before its last point.
 std::optional<double> bias_instability(const std::vector<AdevPoint>& adev);

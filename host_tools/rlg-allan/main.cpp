@@ -100,6 +100,11 @@ int main(int argc, char** argv) {
         fmt::print("  bias instability {:.3e} deg/h\n", *bi);
         r["bias_instability_deg_h"] = *bi;
       }
+      if (const auto q = rlg::host::quantization_noise(ad)) {
+        // deg/h x s = arcsec
+        fmt::print("  quantization noise {:.3e} arcsec (slope -1 region)\n", *q);
+        r["quantization_arcsec"] = *q;
+      }
       j[name] = r;
     };
     analyse("X", x);

@@ -63,3 +63,9 @@ else()
   message(WARNING "RLG_PYTHON (${RLG_PYTHON}) not found: the allantools cross-check and the plot test are not run "
                   "(create it: /usr/bin/python3 -m venv build/venv && build/venv/bin/pip install -r host_tools/python/requirements.txt)")
 endif()
+
+add_executable(test_acceptance test_acceptance.cpp)
+target_link_libraries(test_acceptance PRIVATE rlg_host rlg::firmware rlg::sim GTest::gtest_main)
+rlg_project_options(test_acceptance)
+target_compile_options(test_acceptance PRIVATE -Wno-conversion -Wno-double-promotion -Wno-old-style-cast)
+gtest_discover_tests(test_acceptance DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1800 LABELS slow)

@@ -90,3 +90,20 @@ TEST(Allan, ArwRegionIsFoundBehindWhiteAngleNoise) {
   EXPECT_GT(arw->tau_min_s, 100.0);
   EXPECT_NEAR(arw->arw / (0.05 / 60.0), 1.0, 0.3);
 }
+
+TEST(Allan, QuantizationNoiseFromTheSlopeMinusOneRegion) {
+  // Rate = difference of white angle noise of rms q: adev = sqrt(3) q / tau.
+  std::mt19937 g(14);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<double> y(8192);
+  double prev = 0;
+  for (auto& v : y) {
+    const double angle = 0.4 * n(g);
+    v = angle - prev;
+    prev = angle;
+  }
+  const auto q = quantization_noise(overlapping_adev(y, 1.0));
+  ASSERT_TRUE(q);
+  EXPECT_NEAR(*q / 0.4, 1.0, 0.1);
+  EXPECT_FALSE(quantization_noise(overlapping_adev(std::vector<double>(4096, 1.0), 1.0)));
+}
