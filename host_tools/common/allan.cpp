@@ -28,6 +28,28 @@ double norm_quantile(double p) {
          (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
 }
 
+/// The longest run [begin, end) of consecutive points whose segment slopes
+/// all lie within tol of `target` (log-log).
+void longest_slope_run(const std::vector<AdevPoint>& adev, double target, double tol, std::size_t& best_begin,
+                       std::size_t& best_end) {
+  best_begin = best_end = 0;
+  std::size_t begin = 0;
+  for (std::size_t i = 1; i <= adev.size(); ++i) {
+    bool ok = false;
+    if (i < adev.size()) {
+      const double slope = std::log(adev[i].adev / adev[i - 1].adev) / std::log(adev[i].tau_s / adev[i - 1].tau_s);
+      ok = std::fabs(slope - target) <= tol;
+    }
+    if (!ok) {
+      if (i - begin > best_end - best_begin) {
+        best_begin = begin;
+        best_end = i;
+      }
+      begin = i;
+    }
+  }
+}
+
 }  // namespace
 
 double chi2_quantile(double p, double nu) {
@@ -72,21 +94,8 @@ std::optional<ArwFit> fit_arw(const std::vector<AdevPoint>& adev, double tol) {
   // The longest run of consecutive segments whose slope is within tol of -1/2
   // (white angle noise or quantisation may own the shortest taus, rate random
   // walk or drift the longest).
-  std::size_t best_begin = 0, best_end = 0, begin = 0;
-  for (std::size_t i = 1; i <= adev.size(); ++i) {
-    bool ok = false;
-    if (i < adev.size()) {
-      const double slope = std::log(adev[i].adev / adev[i - 1].adev) / std::log(adev[i].tau_s / adev[i - 1].tau_s);
-      ok = std::fabs(slope + 0.5) <= tol;
-    }
-    if (!ok) {
-      if (i - begin > best_end - best_begin) {
-        best_begin = begin;
-        best_end = i;
-      }
-      begin = i;
-    }
-  }
+  std::size_t best_begin = 0, best_end = 0;
+  longest_slope_run(adev, -0.5, tol, best_begin, best_end);
   if (best_end - best_begin < 2) return std::nullopt;
   // Fixed slope -1/2: log N = log(sigma) + 0.5 log(tau / 1 h), weighted by edf.
   double sw = 0, s = 0, best = 0;
@@ -109,21 +118,8 @@ std::optional<ArwFit> fit_arw(const std::vector<AdevPoint>& adev, double tol) {
 }
 
 std::optional<double> quantization_noise(const std::vector<AdevPoint>& adev, double tol) {
-  std::size_t best_begin = 0, best_end = 0, begin = 0;
-  for (std::size_t i = 1; i <= adev.size(); ++i) {
-    bool ok = false;
-    if (i < adev.size()) {
-      const double slope = std::log(adev[i].adev / adev[i - 1].adev) / std::log(adev[i].tau_s / adev[i - 1].tau_s);
-      ok = std::fabs(slope + 1.0) <= tol;
-    }
-    if (!ok) {
-      if (i - begin > best_end - best_begin) {
-        best_begin = begin;
-        best_end = i;
-      }
-      begin = i;
-    }
-  }
+  std::size_t best_begin = 0, best_end = 0;
+  longest_slope_run(adev, -1.0, tol, best_begin, best_end);
   if (best_end - best_begin < 3) return std::nullopt;
   double s = 0;
   for (std::size_t i = best_begin; i < best_end; ++i) s += adev[i].adev * adev[i].tau_s / std::sqrt(3.0);
