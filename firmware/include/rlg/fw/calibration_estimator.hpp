@@ -44,7 +44,7 @@ struct CalibrationEstimatorState {
 void estimator_init(CalibrationEstimatorState& st, const EstimatorConfig& cfg);
 
 /// Add one record (flagged records must not be passed). Returns true when a
-/// solve produced a new estimate; `comp` then holds it, enabled.
+/// solve produced an estimate; `comp` then holds it, enabled.
 bool estimator_add(CalibrationEstimatorState& st, std::int64_t x_q24, std::int64_t y_q16, std::int64_t z_q16,
                    CompensationConfig& comp);
 

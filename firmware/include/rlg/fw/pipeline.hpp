@@ -4,7 +4,7 @@
 // turnaround -> acc1/acc2 -> sampling and synchronized low-pass -> records.
 //
 // All state lives in one plain struct the caller allocates once (about
-// 90 KB; statically on a target, once at start-up on a host). process()
+// 100 KB; statically on a target, once at start-up on a host). process()
 // never allocates, never throws, and does bounded work per block: every
 // sample costs the counter, the trigger and a ring store; each turnaround
 // costs one window analysis.
