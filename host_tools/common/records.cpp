@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 namespace rlg::host {
 
@@ -39,6 +40,17 @@ const char* const kRecordsHeader = kHeader;
 std::string record_line(const Record& r) {
   return fmt::format("{},{:.9f},{:.9f},{:.6f},{:.6f},{:.9f},0x{:04x},{}", r.sequence, r.t_end_s, r.x_counts, r.y_samples,
                      r.z_samples, r.g_counts, r.status, r.crossings);
+}
+
+double arcsec_per_count_from_capture(const std::filesystem::path& sidecar) {
+  std::ifstream in(sidecar);
+  if (!in) throw RecordsError(fmt::format("{}: cannot open the capture sidecar", sidecar.string()));
+  try {
+    const auto j = nlohmann::json::parse(in);
+    return j.at("derived").at("fringe_arcsec").get<double>() / 4.0;
+  } catch (const nlohmann::json::exception&) {
+    throw RecordsError(fmt::format("{}: no derived.fringe_arcsec (scale factor) in the sidecar", sidecar.string()));
+  }
 }
 
 RecordsFile read_records(const std::filesystem::path& file) {

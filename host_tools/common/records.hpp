@@ -33,6 +33,10 @@ struct RecordsFile {
   std::optional<double> output_rate_hz;
 };
 
+/// The scale factor (arcsec of rotation per count, 1/4 fringe) a capture
+/// sidecar states in its "derived" section; throws RecordsError if absent.
+double arcsec_per_count_from_capture(const std::filesystem::path& sidecar);
+
 /// The CSV header line and one record's line (no newline), as rlg-run writes them.
 extern const char* const kRecordsHeader;
 std::string record_line(const Record& r);

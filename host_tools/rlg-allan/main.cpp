@@ -27,11 +27,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--out", out, "results as JSON")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
-    if (!sidecar.empty()) {
-      std::ifstream in(sidecar);
-      if (!in) throw std::runtime_error(fmt::format("{}: cannot open the capture sidecar", sidecar));
-      arcsec_per_count = nlohmann::json::parse(in).at("derived").at("fringe_arcsec").get<double>() / 4.0;
-    }
+    if (!sidecar.empty()) arcsec_per_count = rlg::host::arcsec_per_count_from_capture(sidecar);
     if (!(arcsec_per_count > 0)) {
       fmt::print(stderr, "rlg-allan: give --arcsec-per-count or --capture (the scale factor)\n");
       return 2;

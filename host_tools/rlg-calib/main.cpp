@@ -33,12 +33,7 @@ int main(int argc, char** argv) {
     opt.min_span_s = min_span;
     opt.exclude_flagged = !refuse_flagged;
     if (arcsec_per_count > 0) opt.arcsec_per_count = arcsec_per_count;
-    if (!sidecar.empty()) {
-      std::ifstream in(sidecar);
-      if (!in) throw std::runtime_error(fmt::format("{}: cannot open the capture sidecar", sidecar));
-      const auto j = nlohmann::json::parse(in);
-      opt.arcsec_per_count = j.at("derived").at("fringe_arcsec").get<double>() / 4.0;
-    }
+    if (!sidecar.empty()) opt.arcsec_per_count = rlg::host::arcsec_per_count_from_capture(sidecar);
     const rlg::host::Calibration c = rlg::host::calibrate(rf.records, opt);
     const auto a_q40 = static_cast<long long>(std::llround(c.a * 1099511627776.0));
     const auto b_q40 = static_cast<long long>(std::llround(c.b * 1099511627776.0));

@@ -20,6 +20,7 @@
 #include "allan.hpp"
 #include "calibration.hpp"
 #include "capture_format.hpp"
+#include "fw_record.hpp"
 #include "records.hpp"
 #include "replay_adc_source.hpp"
 #include "rlg/fw/pipeline.hpp"
@@ -36,9 +37,7 @@ struct Collected {
 
 void on_record(void* ctx, const rlg::fw::OutputRecord& r) {
   auto* c = static_cast<Collected*>(ctx);
-  c->records.push_back({r.sequence, static_cast<double>(r.end_sample) / c->fs, static_cast<double>(r.x_q24) / 16777216.0,
-                        static_cast<double>(r.y_q16) / 65536.0, static_cast<double>(r.z_q16) / 65536.0,
-                        static_cast<double>(r.g_q24) / 16777216.0, r.status, r.crossings});
+  c->records.push_back(rlg::host::from_firmware(r, c->fs));
 }
 
 template <typename Source>
@@ -120,8 +119,7 @@ int main(int argc, char** argv) {
       run_firmware(src, cfg, col, fmt::format("simulating \"{}\" through the firmware", sc.name));
     } else {
       const auto info = rlg::hal::read_capture_info(capture);
-      if (info.sidecar.contains("derived")) arcsec_per_count = info.sidecar["derived"].value("fringe_arcsec", 0.0) / 4;
-      if (!(arcsec_per_count > 0)) throw std::runtime_error("the capture has no scale factor: give --arcsec-per-count");
+      if (!(arcsec_per_count > 0)) arcsec_per_count = rlg::host::arcsec_per_count_from_capture(capture);
       col.fs = info.sample_rate_hz;
       dither_hz = info.dither_frequency_hz.value_or(0);
       if (!(dither_hz > 0)) throw std::runtime_error("the capture does not say its dither frequency");

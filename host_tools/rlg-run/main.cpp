@@ -15,6 +15,7 @@
 #include "capture_format.hpp"
 #include "replay_adc_source.hpp"
 #include "rlg/fw/pipeline.hpp"
+#include "fw_record.hpp"
 #include "records.hpp"
 #include "rlg/sim/scenario.hpp"
 #include "sim_adc_source.hpp"
@@ -31,15 +32,7 @@ struct Sinks {
 
 void write_record(void* ctx, const rlg::fw::OutputRecord& r) {
   auto* s = static_cast<Sinks*>(ctx);
-  const rlg::host::Record h{r.sequence,
-                            static_cast<double>(r.end_sample) / s->fs,
-                            static_cast<double>(r.x_q24) / 16777216.0,
-                            static_cast<double>(r.y_q16) / 65536.0,
-                            static_cast<double>(r.z_q16) / 65536.0,
-                            static_cast<double>(r.g_q24) / 16777216.0,
-                            r.status,
-                            r.crossings};
-  std::fprintf(s->records, "%s\n", rlg::host::record_line(h).c_str());
+  std::fprintf(s->records, "%s\n", rlg::host::record_line(rlg::host::from_firmware(r, s->fs)).c_str());
   ++s->n_records;
   s->status_seen |= r.status;
 }

@@ -9,6 +9,7 @@
 #include "../firmware/fw_sim_harness.hpp"
 #include "allan.hpp"
 #include "calibration.hpp"
+#include "fw_record.hpp"
 #include "rlg/sim/scenario.hpp"
 
 using namespace rlg;
@@ -37,8 +38,7 @@ SimRun simulate(const std::string& scenario, double duration, bool estimate, dou
   const auto h = test::run_firmware(s, cfg);
   SimRun r{{}, h.fs, h.derived.fringe_arcsec / 4};
   for (const auto& o : h.records) {
-    r.records.push_back({o.sequence, o.end_sample / h.fs, o.x_q24 / 16777216.0, o.y_q16 / 65536.0, o.z_q16 / 65536.0,
-                         o.g_q24 / 16777216.0, o.status, o.crossings});
+    r.records.push_back(host::from_firmware(o, h.fs));
   }
   return r;
 }

@@ -9,6 +9,7 @@
 
 #include "../firmware/fw_sim_harness.hpp"
 #include "calibration.hpp"
+#include "fw_record.hpp"
 #include "records.hpp"
 #include "rlg/sim/scenario.hpp"
 
@@ -127,8 +128,7 @@ TEST(Calibration, FirmwareRecordsOfTheSimulatedGyroGiveItsLockInAndOffsetAngle) 
   const auto h = rlg::test::run_firmware(s, rlg::test::config_for(s));
   std::vector<Record> recs;
   for (const auto& r : h.records) {
-    recs.push_back({r.sequence, r.end_sample / h.fs, r.x_q24 / 16777216.0, r.y_q16 / 65536.0, r.z_q16 / 65536.0,
-                    r.g_q24 / 16777216.0, r.status, r.crossings});
+    recs.push_back(from_firmware(r, h.fs));
   }
   CalibrationOptions opt;
   opt.sample_rate_hz = h.fs;
@@ -184,8 +184,9 @@ TEST(Calibration, OnDeviceEstimateAgreesWithRlgCalibOnTheSameRecords) {
   std::vector<Record> fed;
   for (const auto& r : recs) {
     if ((r.status & ~rlg::fw::status_bits::kEstimating) != 0) continue;
-    fed.push_back({r.sequence, r.end_sample / s.sample_rate_hz, r.x_q24 / 16777216.0, r.y_q16 / 65536.0,
-                   r.z_q16 / 65536.0, r.g_q24 / 16777216.0, 0, r.crossings});
+    Record h = from_firmware(r, s.sample_rate_hz);
+    h.status = 0;
+    fed.push_back(h);
   }
   const std::size_t last_solve = fed.size() / 20 * 20;
   ASSERT_GE(last_solve, 160u);
