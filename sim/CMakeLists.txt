@@ -16,10 +16,11 @@ set(RLG_SIM_SOURCES
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_paper.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_paper_noisy.cpp)
 
+find_package(Threads REQUIRED)  # SimulatorOptions::pipelined
 function(rlg_sim_library name)
   add_library(${name} STATIC ${RLG_SIM_SOURCES})
   target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(${name} PUBLIC nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
+  target_link_libraries(${name} PUBLIC nlohmann_json::nlohmann_json Threads::Threads PRIVATE fmt::fmt)
   rlg_project_options(${name})
 endfunction()
 

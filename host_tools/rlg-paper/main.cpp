@@ -98,7 +98,8 @@ int main(int argc, char** argv) {
   std::string python = RLG_PYTHON;
   app.add_option("--python", python, "Python with the pinned plotting packages")->capture_default_str();
   int threads = 2;
-  app.add_option("--threads", threads, "1: simulator and firmware in one thread; 2: in two (the same records)")
+  app.add_option("--threads", threads, "1: simulator and firmware in one thread; 2: on two cores (the simulator's "
+                 "integration, its readout and the firmware in three threads; the same records)")
       ->check(CLI::Range(1, 2))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
@@ -125,7 +126,7 @@ int main(int argc, char** argv) {
       cfg = rlg::host::pipeline_config(rlg::host::settings_for(sc.sample_rate_hz, sc.adc_bits, dither_hz));
       meta.input = fmt::format("simulating \"{}\"", sc.name);
       meta.adc_bits = sc.adc_bits;
-      rlg::hal::SimAdcSource src(sc);
+      rlg::hal::SimAdcSource src(sc, rlg::sim::SimulatorOptions{.pipelined = threads >= 2});
       run_firmware(src, cfg, col, fmt::format("simulating \"{}\" through the firmware", sc.name), threads);
     } else {
       const auto info = rlg::hal::read_capture_info(capture);

@@ -87,6 +87,9 @@ int main(int argc, char** argv) {
   std::string meta_dir;
   app.add_option("--meta", meta_dir, "with --out -: folder for capture.json (data_stream stdout), truth_*.csv, report.json");
   app.add_flag("--no-capture", no_capture, "do not write the capture and truth files (report only)");
+  int threads = 2;
+  app.add_option("--threads", threads, "1: one thread; 2: the integration and the readout in two (the same bytes)")
+      ->check(CLI::Range(1, 2))->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "no progress line");
   app.add_flag("--list-scenarios", list, "list the built-in scenarios and exit");
   app.add_option("--show-scenario", show, "print a built-in scenario's JSON (to copy and edit) and exit");
@@ -142,7 +145,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    Simulator sim(sc);
+    Simulator sim(sc, rlg::sim::SimulatorOptions{.pipelined = threads >= 2});
     Validator validator(sim);  // streams: memory per period, not per crossing
     std::unique_ptr<CaptureWriter> writer;
     if (!no_capture) {

@@ -27,8 +27,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <limits>
+#include <mutex>
 #include <optional>
+#include <stdexcept>
+#include <thread>
 
 #include "kernels.hpp"
 #include "rlg/sim/fastmath.hpp"
@@ -84,6 +88,16 @@ inline Cplx small_rotation(double eta) {
 }
 
 }  // namespace
+
+/// What the readout of one chunk needs from its integration: the grid arrays
+/// it reads, and (with a phase probe) the probe's phases. The integration
+/// hands them over by swapping vectors, so a pipelined simulator integrates
+/// the next chunk while the caller reads this one out.
+struct ReadoutInput {
+  std::vector<double> er, ei, qr, qi, W, Wd, pr, pi, rr, ri;
+  std::vector<double> out_phase;
+  std::int64_t crossings = 0;  ///< the simulator's crossing count once this chunk was integrated
+};
 
 struct Simulator::Impl {
   Scenario sc;
@@ -146,11 +160,13 @@ struct Simulator::Impl {
 
   Xoshiro256pp rng_adc;
   Xoshiro256pp rng_intrinsic;
-  NormalZiggurat normal;
+  NormalZiggurat normal;      ///< the integration's (intrinsic noise)
+  NormalZiggurat normal_adc;  ///< the readout's (stateless but for its tables: the two give the same numbers)
   double sigma_pair;  // intrinsic noise, rad of beat phase per pair of grid intervals
 
-  // Truth bookkeeping.
+  // Truth bookkeeping (the integration's side).
   TruthSink* sink = nullptr;
+  std::int64_t integrated_crossings = 0;
   SimulatorStats stats;
   std::optional<CrossingTruth> pending;
   bool corr_valid = false;
@@ -160,6 +176,20 @@ struct Simulator::Impl {
   double period_dither_prev = 0.0;
   long double period_input_prev = 0.0L;
   std::int64_t period_index = 0;
+
+  // Pipelining (SimulatorOptions::pipelined): a worker integrates the chunks
+  // ahead while the caller reads them out, through a ring of kSlots slots (a
+  // deep ring, so that neither side waits, and pays a wake-up, per chunk).
+  static constexpr std::size_t kSlots = 8;
+  bool pipelined = false;
+  ReadoutInput slots[kSlots];
+
+  std::uint64_t chunks_integrated = 0, chunks_read = 0, chunks_requested = 0;
+  bool stop_worker = false;
+  std::mutex mu;
+  std::condition_variable cv;
+  std::thread worker;
+  ReadoutInput single;  ///< the one slot of the sequential mode
 
   explicit Impl(const Scenario& s)
       : sc(s),
@@ -177,6 +207,10 @@ struct Simulator::Impl {
         period_samples(std::llround(s.truth_period_s * s.sample_rate_hz)) {
     const auto n = static_cast<std::size_t>(G + 1);
     for (auto* v : {&theta, &dangle, &W, &Wd, &er, &ei, &qr, &qi, &pr, &pi, &rr, &ri}) v->resize(n);
+    for (ReadoutInput* in : {&single}) {
+      for (auto* v : {&in->W, &in->Wd, &in->er, &in->ei, &in->qr, &in->qi, &in->pr, &in->pi, &in->rr, &in->ri}) v->resize(n);
+      in->out_phase.resize(kSamplesPerChunk);
+    }
     for (auto* v : {&ur, &ui, &vr, &vi}) v->resize(n - 1);
     for (auto* v : {&u2r, &u2i, &v2r, &v2i}) v->resize(n / 2);
     noise1.resize(kSamplesPerChunk);
@@ -374,7 +408,7 @@ struct Simulator::Impl {
   }
 
   void emit_crossing(CrossingTruth c) {
-    ++stats.crossings;
+    ++integrated_crossings;
     if (sink) sink->on_crossing(c);
   }
 
@@ -424,7 +458,7 @@ struct Simulator::Impl {
     if (pending) {
       // Two crossings with no rate peak between them (dither too small):
       // the first one's error cannot be separated.
-      pending->index = stats.crossings;
+      pending->index = integrated_crossings;
       emit_crossing(*pending);
       corr_valid = false;
     }
@@ -442,7 +476,7 @@ struct Simulator::Impl {
     const double corr = delta_at(j) - qz.im / W[j];
     if (pending) {
       if (corr_valid) pending->error_rad = corr - delta_corr_prev;
-      pending->index = stats.crossings;
+      pending->index = integrated_crossings;
       emit_crossing(*pending);
       pending.reset();
     }
@@ -512,10 +546,23 @@ struct Simulator::Impl {
     }
   }
 
-  void readout() {
+  /// The probe's phases of this chunk's samples (integration data: theta,
+  /// the unwrapped d), into the slot handed to the readout.
+  void probe_phases(std::vector<double>& phase) const {
     for (int s = 0; s < kSamplesPerChunk; ++s) {
-      noise1[static_cast<std::size_t>(s)] = sc.ch1.noise_v_rms * normal(rng_adc);
-      noise2[static_cast<std::size_t>(s)] = sc.ch2.noise_v_rms * normal(rng_adc);
+      const auto j = static_cast<std::size_t>(s * m);
+      phase[static_cast<std::size_t>(s)] = static_cast<double>(
+          static_cast<long double>(kTwoPi) * (turns_in - turns_initial) + theta[j] + delta_at(j) - psi_initial);
+    }
+  }
+
+  /// The photodiodes and the ADC for one integrated chunk (the readout's own
+  /// random stream: the same numbers in the same order however the chunks
+  /// were integrated).
+  void readout(const ReadoutInput& in) {
+    for (int s = 0; s < kSamplesPerChunk; ++s) {
+      noise1[static_cast<std::size_t>(s)] = sc.ch1.noise_v_rms * normal_adc(rng_adc);
+      noise2[static_cast<std::size_t>(s)] = sc.ch2.noise_v_rms * normal_adc(rng_adc);
     }
     kernels::ReadoutParams rp{};
     rp.rho_re = rho.re;
@@ -532,19 +579,16 @@ struct Simulator::Impl {
     rp.code_min = code_min;
     rp.code_max = code_max;
     rp.stride = m;
-    const kernels::ReadoutArrays arrays{er.data(), ei.data(), qr.data(), qi.data(), W.data(),      Wd.data(),
-                                        pr.data(), pi.data(), rr.data(), ri.data(), noise1.data(), noise2.data()};
+    const kernels::ReadoutArrays arrays{in.er.data(), in.ei.data(), in.qr.data(), in.qi.data(), in.W.data(),
+                                        in.Wd.data(), in.pr.data(), in.pi.data(), in.rr.data(), in.ri.data(),
+                                        noise1.data(),  noise2.data()};
     kernels::readout(kSamplesPerChunk, rp, arrays, out.data());
-    if (!probe.empty()) {
-      for (int s = 0; s < kSamplesPerChunk; ++s) {
-        const auto j = static_cast<std::size_t>(s * m);
-        out_phase[static_cast<std::size_t>(s)] = static_cast<double>(
-            static_cast<long double>(kTwoPi) * (turns_in - turns_initial) + theta[j] + delta_at(j) - psi_initial);
-      }
-    }
+    if (!probe.empty()) std::copy(in.out_phase.begin(), in.out_phase.end(), out_phase.begin());
+    stats.crossings = in.crossings;
   }
 
-  void make_chunk() {
+  /// Integrate the next chunk and hand its readout input over to `in`.
+  void integrate_chunk(ReadoutInput& in) {
     evaluate_grid();
     integrate_grid();
     unwrap_checkpoints();
@@ -552,18 +596,110 @@ struct Simulator::Impl {
     // crossing's error is known.
     if (g0 == 0 && y0 == 0.0) on_rate_peak(0);
     scan_events();
-    readout();
+    if (!probe.empty()) probe_phases(in.out_phase);
+    for (auto [a, b] : {std::pair{&W, &in.W}, std::pair{&Wd, &in.Wd}, std::pair{&er, &in.er}, std::pair{&ei, &in.ei},
+                        std::pair{&qr, &in.qr}, std::pair{&qi, &in.qi}, std::pair{&pr, &in.pr}, std::pair{&pi, &in.pi},
+                        std::pair{&rr, &in.rr}, std::pair{&ri, &in.ri}}) {
+      a->swap(*b);
+    }
+    in.crossings = integrated_crossings;
     // Advance: the state at grid G becomes the next reference, renormalised.
     delta_ref = cp_delta.back();
     z_ref = cp_z.back();
     g0 += G;
+  }
+
+  // The ring's hand-over, with hysteresis: a side that has to wait sleeps
+  // until half the ring is there for it (or the other side cannot give more),
+  // and is woken only then, so the two threads do not take turns chunk by
+  // chunk.
+  std::uint64_t ready_chunks() const { return chunks_integrated - chunks_read; }
+  bool worker_waits_for_request = false;  ///< integrated everything within the duration; the next chunk on request
+  bool worker_sleeping = false, caller_sleeping = false;
+  static constexpr std::uint64_t kHalf = kSlots / 2;
+
+  void worker_loop() {
+    for (std::uint64_t k = 0;; ++k) {
+      // Ahead of the caller only within the run's duration: a chunk that
+      // starts after the last sample is integrated when the caller asks for
+      // it, as the plain simulator does, so the truth events (emitted while
+      // integrating) are the same whatever the timing of the two threads.
+      const bool within = static_cast<std::int64_t>(k) * kSamplesPerChunk < total_samples;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        const auto may_go = [&] { return stop_worker || (ready_chunks() < kSlots && (within || chunks_requested > k)); };
+        if (!may_go()) {
+          worker_waits_for_request = !within;
+          worker_sleeping = true;
+          if (caller_sleeping) cv.notify_all();  // the caller waits for half a ring that will not come
+          cv.wait(lock, [&] {
+            return stop_worker || (within ? ready_chunks() <= kHalf : chunks_requested > k && ready_chunks() < kSlots);
+          });
+          worker_sleeping = false;
+          worker_waits_for_request = false;
+        }
+        if (stop_worker) return;
+      }
+      ReadoutInput& in = slots[k % kSlots];
+      if (in.W.empty()) {  // first use of the slot: the readout's arrays, swapped with the integration's
+        for (auto* v : {&in.W, &in.Wd, &in.er, &in.ei, &in.qr, &in.qi, &in.pr, &in.pi, &in.rr, &in.ri}) v->resize(W.size());
+      }
+      integrate_chunk(in);
+      bool wake = false;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        ++chunks_integrated;
+        wake = caller_sleeping && (ready_chunks() >= kHalf || !within);
+      }
+      if (wake) cv.notify_all();
+    }
+  }
+
+  void make_chunk() {
+    if (!pipelined) {
+      integrate_chunk(single);
+      readout(single);
+    } else {
+      if (!worker.joinable()) worker = std::thread([this] { worker_loop(); });
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        ++chunks_requested;
+        if (ready_chunks() == 0) {
+          caller_sleeping = true;
+          if (worker_sleeping) cv.notify_all();  // a worker waiting for this request, or for room
+          cv.wait(lock, [&] { return ready_chunks() >= kHalf || (ready_chunks() > 0 && (worker_sleeping || worker_waits_for_request)); });
+          caller_sleeping = false;
+        }
+      }
+      readout(slots[chunks_read % kSlots]);
+      bool wake = false;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        ++chunks_read;
+        wake = worker_sleeping && (ready_chunks() <= kHalf || worker_waits_for_request);
+      }
+      if (wake) cv.notify_all();
+    }
     out_pos = 0;
     out_len = static_cast<std::size_t>(kSamplesPerChunk);
     samples_made += kSamplesPerChunk;
   }
+
+  ~Impl() {
+    if (worker.joinable()) {
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        stop_worker = true;
+      }
+      cv.notify_all();
+      worker.join();
+    }
+  }
 };
 
-Simulator::Simulator(const Scenario& scenario) : impl_(std::make_unique<Impl>(scenario)) {}
+Simulator::Simulator(const Scenario& scenario, SimulatorOptions options) : impl_(std::make_unique<Impl>(scenario)) {
+  impl_->pipelined = options.pipelined;
+}
 Simulator::~Simulator() = default;
 
 void Simulator::generate(std::span<std::int16_t> interleaved) {
@@ -596,6 +732,9 @@ void Simulator::generate(std::span<std::int16_t> interleaved) {
 }
 
 void Simulator::set_phase_probe(std::span<double> psi_rad) {
+  if (impl_->pipelined && !psi_rad.empty()) {
+    throw std::logic_error("Simulator::set_phase_probe: not with SimulatorOptions::pipelined (the probe needs the integration's data)");
+  }
   impl_->probe = psi_rad;
   impl_->probe_pos = 0;
 }

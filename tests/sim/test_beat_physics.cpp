@@ -238,6 +238,56 @@ TEST(BeatPhysics, SameSeedSameBytesWhateverTheBlockSizes) {
   EXPECT_NE(a, make(4096, 2));
 }
 
+TEST(BeatPhysics, PipelinedSimulatorGivesTheSameBytesAndTruth) {
+  // The integration in a worker thread, the readout in the caller's: the same
+  // capture bytes and the same truth, event for event, as the plain
+  // simulator, for any block sizes (with intrinsic and ADC noise on, so both
+  // random streams are exercised; several chunks of 2048 samples).
+  Scenario s = paper(0.4);
+  s.intrinsic_arw_deg_per_rt_h = 3e-4;
+  auto make = [&](bool pipelined, std::size_t block, TruthCollector& truth) {
+    Simulator sim(s, SimulatorOptions{.pipelined = pipelined});
+    sim.set_truth_sink(&truth);
+    std::vector<std::int16_t> all;
+    std::vector<std::int16_t> buf(2 * block);
+    for (std::int64_t done = 0; done < sim.total_samples(); done += static_cast<std::int64_t>(block)) {
+      sim.generate(buf);
+      all.insert(all.end(), buf.begin(), buf.end());
+    }
+    all.resize(static_cast<std::size_t>(2 * sim.total_samples()));
+    EXPECT_EQ(sim.stats().samples, static_cast<std::int64_t>((sim.total_samples() + block - 1) / block * block));
+    return all;
+  };
+  // (The truth is compared with the plain simulator read in the same blocks:
+  // both integrate the chunk a read past the duration reaches.)
+  TruthCollector t0, t1, t2, t3;
+  const auto a = make(false, 4096, t0);
+  const auto b = make(true, 4096, t1);
+  const auto c = make(true, 333, t2);
+  const auto d = make(false, 333, t3);
+  ASSERT_EQ(a.size(), 2U * 800000U);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a, c);
+  EXPECT_EQ(a, d);
+  ASSERT_EQ(t3.crossings.size(), t2.crossings.size());
+  for (std::size_t i = 0; i < t2.crossings.size(); ++i) EXPECT_EQ(t3.crossings[i].time_s, t2.crossings[i].time_s);
+  ASSERT_GT(t0.crossings.size(), 250U);
+  ASSERT_EQ(t0.crossings.size(), t1.crossings.size());
+  for (std::size_t i = 0; i < t0.crossings.size(); ++i) {
+    EXPECT_EQ(t0.crossings[i].time_s, t1.crossings[i].time_s);
+    const bool both_nan = std::isnan(t0.crossings[i].error_rad) && std::isnan(t1.crossings[i].error_rad);
+    if (!both_nan) {
+      EXPECT_EQ(t0.crossings[i].error_rad, t1.crossings[i].error_rad);
+    }
+  }
+  ASSERT_EQ(t0.periods.size(), t1.periods.size());
+  for (std::size_t i = 0; i < t0.periods.size(); ++i) EXPECT_EQ(t0.periods[i].raw_fringes, t1.periods[i].raw_fringes);
+  // The probe needs the integration's data: refused when pipelined.
+  Simulator sim(s, SimulatorOptions{.pipelined = true});
+  std::vector<double> probe(100);
+  EXPECT_THROW(sim.set_phase_probe(probe), std::logic_error);
+}
+
 TEST(BeatPhysics, IntrinsicWhiteRateNoiseGivesItsAngleRandomWalk) {
   // No lock-in: the only random walk left is the intrinsic one.
   Scenario s = load_scenario("paper-noisy");

@@ -62,6 +62,17 @@ class TruthSink {
   virtual void on_period(const PeriodTruth&) {}
 };
 
+/// How the simulator runs (not what it simulates: the bytes are the same).
+struct SimulatorOptions {
+  /// Integrate the next chunk in a worker thread while generate() reads the
+  /// current one out through the photodiodes and the ADC: the two halves of
+  /// the work on two cores, the same output bytes and truth. The truth sink
+  /// is then called from the worker thread; set it (and no phase probe)
+  /// before the first generate(), and call only generate() and stats()
+  /// while it runs.
+  bool pipelined = false;
+};
+
 struct SimulatorStats {
   std::int64_t samples = 0;
   std::int64_t clipped_samples = 0;   ///< handed-out ADC codes at a rail (counted per channel)
@@ -70,7 +81,7 @@ struct SimulatorStats {
 
 class Simulator {
  public:
-  explicit Simulator(const Scenario& scenario);
+  explicit Simulator(const Scenario& scenario, SimulatorOptions options = {});
   ~Simulator();
   Simulator(const Simulator&) = delete;
   Simulator& operator=(const Simulator&) = delete;

@@ -10,7 +10,7 @@ namespace rlg::hal {
 
 class SimAdcSource {
  public:
-  explicit SimAdcSource(const sim::Scenario& s) : sim_(s) {}
+  explicit SimAdcSource(const sim::Scenario& s, sim::SimulatorOptions options = {}) : sim_(s, options) {}
   AdcRead read(std::span<std::int16_t> interleaved) {
     AdcRead r;
     r.first_sample = next_;
