@@ -246,24 +246,31 @@ CrossingResult analyse_window(const CrossingFitWeights& fw, const RingEntry* rin
                               std::uint64_t centre, std::int64_t count_now, const FrontEndCorrection& corr,
                               samples_q16 half_period_q16, int expected_direction, bool interpolation,
                               std::int32_t* scratch) {
-  CrossingResult r{};
-  r.valid = false;
+  // A valid result has every field set below; a refused one is all zero.
+  // Neither r nor f is cleared first: that was two memsets per crossing on
+  // the target (~130 instructions), which the plausibility checks spend.
+  CrossingResult r;
+  const auto refused = [] {
+    CrossingResult z{};
+    z.valid = false;
+    return z;
+  };
   const std::int64_t W = fw.half_width;
-  Fit f{};
+  Fit f;  // fit_window() sets every field it returns true with
   std::uint32_t cbam = 0;
-  if (!fit_window<Reference>(fw, ring, mask, centre, corr, f, cbam, scratch)) return r;
+  if (!fit_window<Reference>(fw, ring, mask, centre, corr, f, cbam, scratch)) return refused();
   // Re-centre once on the vertex if the trigger's extreme was off by more
   // than 1/32 of the window (the lock-in step must sit near the middle for
   // its odd symmetry to keep out of the curvature).
   const std::int64_t off = (f.u_q30 * W + (1LL << 29)) >> 30;
   if (off > W / 32 || off < -W / 32) {
     centre = static_cast<std::uint64_t>(static_cast<std::int64_t>(centre) + off);
-    if (!fit_window<Reference>(fw, ring, mask, centre, corr, f, cbam, scratch)) return r;
+    if (!fit_window<Reference>(fw, ring, mask, centre, corr, f, cbam, scratch)) return refused();
   }
   r.direction = f.curvature_q24 > 0 ? +1 : -1;
-  if (expected_direction != 0 && r.direction != expected_direction) return r;
+  if (expected_direction != 0 && r.direction != expected_direction) return refused();
   const std::int64_t cabs = f.curvature_q24 < 0 ? -f.curvature_q24 : f.curvature_q24;
-  if (cabs < (1 << 20)) return r;  // under 1/16 fringe of curvature over the window: no real turnaround
+  if (cabs < (1 << 20)) return refused();  // under 1/16 fringe of curvature over the window: no real turnaround
   r.curvature_q24 = f.curvature_q24;
   r.t0_q16 = static_cast<std::int64_t>(centre << 16) + ((f.u_q30 * W) >> 14);
 
@@ -285,7 +292,7 @@ CrossingResult analyse_window(const CrossingFitWeights& fw, const RingEntry* rin
   }
   // S = W / sqrt(curvature) samples: sqrt(c_q24 << 32) = sqrt(c) 2^28.
   const std::uint32_t sq = isqrt64(static_cast<std::uint64_t>(cabs) << 32);
-  if (sq == 0) return r;
+  if (sq == 0) return refused();
   r.s_q16 = (W << 44) / sq;
   // Photodiode values at t0 from the fitted phase.
   const auto frac = static_cast<std::uint32_t>(static_cast<std::uint64_t>(r.phase_q32));
