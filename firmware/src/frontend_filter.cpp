@@ -140,6 +140,7 @@ bool frontend_step(FrontEndState& st) {
 
 bool frontend_solve(FrontEndState& st) {
   if (st.n_acc < FrontEndState::kSolveEvery) return false;
+  ++st.attempts;
 
   const double n = static_cast<double>(st.n_acc);
   const double* M = st.acc;
@@ -152,9 +153,14 @@ bool frontend_solve(FrontEndState& st) {
   st.loss1 = amp_x < st.loss_threshold_codes;
   st.loss2 = amp_y < st.loss_threshold_codes;
 
-  bool ok = !st.loss1 && !st.loss2;
+  // The ellipse is fitted whatever the amplitudes say: points that come
+  // from turnaround windows (the counter moved) but lie on no ellipse are
+  // noise, however small. A correction is only made from a fit with both
+  // channels above the loss threshold.
+  bool ok = true;
   double p = 0, q = 0, A1 = 0, A2 = 0, sin_e = 0;
-  if (ok) {
+  st.fit_residual = -1;
+  {
     // Rows [X^2, XY, Y^2, X, Y] . [A B C D E] = 1
     // Moments index: X^4 0, X^3Y 1, X^2Y^2 2, XY^3 3, Y^4 4, X^3 5, X^2Y 6, XY^2 7, Y^3 8, X^2 9, XY 10, Y^2 11, X 12, Y 13
     double N[5][5] = {{M[0], M[1], M[2], M[5], M[6]},
@@ -164,6 +170,9 @@ bool frontend_solve(FrontEndState& st) {
                       {M[6], M[7], M[8], M[10], M[11]}};
     double r[5] = {M[9], M[10], M[11], M[12], M[13]};
     double c[5] = {0, 0, 0, 0, 0};
+    double N0[5][5];  // solve5() eliminates in place
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 5; ++j) N0[i][j] = N[i][j];
     ok = solve5(N, r, c);
     if (ok) {
       const double A = c[0], B = c[1], C = c[2], D = c[3], E = c[4];
@@ -175,6 +184,21 @@ bool frontend_solve(FrontEndState& st) {
         const double g0 = A * p * p + B * p * q + C * q * q + D * p + E * q;
         const double k = 1.0 - g0;
         ok = k > 0;
+        if (ok) {
+          // Residual sum of squares sum (c.phi - 1)^2 = c'N c - 2 c'r + n,
+          // from the moments as accumulated (r = M[9..13]); the same as
+          // n - c'r at the exact solution, and honest for a poor one.
+          double cnc = 0, cr = 0;
+          for (int i = 0; i < 5; ++i) {
+            double row = 0;
+            for (int j = 0; j < 5; ++j) row += N0[i][j] * c[j];
+            cnc += c[i] * row;
+            cr += c[i] * M[9 + i];
+          }
+          const double rss = cnc - 2.0 * cr + n;
+          st.fit_residual = std::sqrt(rss > 0 ? rss / n : 0.0) / k;
+          ok = st.fit_residual <= FrontEndState::kMaxFitResidual;
+        }
         if (ok) {
           const double a = A / k, b = B / k, cc = C / k;
           sin_e = b / (2.0 * std::sqrt(a * cc));
@@ -188,7 +212,11 @@ bool frontend_solve(FrontEndState& st) {
       }
     }
   }
-  if (ok) {
+  st.not_ellipse = !ok;
+  if (st.not_ellipse) st.corr.valid = false;
+  st.verdict_bits = (st.loss1 ? status_bits::kSignalLossCh1 : 0U) | (st.loss2 ? status_bits::kSignalLossCh2 : 0U) |
+                    (st.not_ellipse ? status_bits::kNoValidSignal : 0U);
+  if (ok && !st.loss1 && !st.loss2) {
     const double o1 = st.cx + p * scale;
     const double o2 = st.cy + q * scale;
     const double cos_e = std::sqrt(1.0 - sin_e * sin_e);

@@ -25,6 +25,13 @@ bool record_make(RecordStatusState& st, const SyncOutput& o, std::uint32_t seque
   if (o.first) return false;
   if (o.from_counter) status |= status_bits::kNoTurnaroundSync;
   r = OutputRecord{sequence, o.instant, o.x_q24, o.y_q16, o.z_q16, o.x_q24, status, crossings};
+  if ((status & status_bits::kNoValidSignal) != 0) {
+    // No interferometer signal in the period: whatever the crossing analysis
+    // made of it before the verdict is not claimed.
+    r.y_q16 = 0;
+    r.z_q16 = 0;
+    r.crossings = 0;
+  }
   return true;
 }
 

@@ -178,7 +178,7 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
   // Stages 1, 3, 4, 6, 7 on the windows that are complete.
   step_crossings(st);
   if (!st.fe.corr.valid) record_flag(st.records, first, status_bits::kFrontEndNotReady);
-  record_flag(st.records, first, signal_monitor_loss(st.monitor, st.fe.loss1, st.fe.loss2));
+  record_flag(st.records, first, signal_monitor_loss(st.monitor, frontend_status_bits(st.fe)));
 
   // Stage 6's fallback: the raw counter at the block's output instants, and
   // the instants no turnaround completed in time.

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -115,4 +116,78 @@ TEST(FrontEndFilter, WindowKernelEqualsTheReferenceBitForBit) {
   }
   EXPECT_GT(windows, 1000u);
   EXPECT_GT(fallback_points, 100u);  // the fallback path was exercised
+}
+
+namespace {
+
+/// Feed the front end from a generator until its next solve; returns whether one was made.
+template <typename Gen>
+bool feed_points(FrontEndState& st, Gen&& gen) {
+  const std::uint32_t before = st.attempts;
+  for (int i = 0; i < 40000 && st.attempts == before; ++i) {
+    std::int16_t x = 0, y = 0;
+    gen(x, y);
+    frontend_accumulate(st, x, y);
+    frontend_step(st);
+  }
+  return st.attempts != before;
+}
+
+}  // namespace
+
+// The ellipse verdict: a beat's points lie on their ellipse to the noise
+// (rms(rho^2 - 1) ~1e-3), noise's do not (0.5 to 0.7) -- however small the
+// noise -- and two channels carrying one signal are no ellipse at all. A
+// failed verdict withdraws the correction (no crossing analysed on it) and
+// keeps its values; the next good fit restores it.
+TEST(FrontEndFilter, JudgesWhetherItsPointsLieOnAnEllipse) {
+  std::mt19937 g(8);
+  FrontEndState st;
+  frontend_init(st, 14);
+  feed(st, Truth{98.3, -65.5, 6553.6, 6389.8, 0.5 * M_PI / 180}, 2.5, g);
+  ASSERT_TRUE(st.corr.valid);
+  EXPECT_FALSE(st.not_ellipse);
+  EXPECT_EQ(frontend_status_bits(st), 0u);
+  EXPECT_GT(st.fit_residual, 0.0);
+  EXPECT_LT(st.fit_residual, 2e-3);
+  const FrontEndCorrection good = st.corr;
+  struct Noise {
+    const char* name;
+    double sigma;  // 0: uniform over the 14-bit range
+    bool small;    // below the loss threshold: loss bits too
+  };
+  for (const Noise n : {Noise{"uniform", 0, false}, Noise{"gauss 30 %", 2458, false}, Noise{"gauss 1 %", 82, true}}) {
+    SCOPED_TRACE(n.name);
+    std::uniform_int_distribution<int> u(-8192, 8191);
+    std::normal_distribution<double> gn(0, n.sigma > 0 ? n.sigma : 1);
+    ASSERT_TRUE(feed_points(st, [&](std::int16_t& x, std::int16_t& y) {
+      x = static_cast<std::int16_t>(n.sigma > 0 ? std::clamp(std::lround(gn(g)), -8192L, 8191L) : u(g));
+      y = static_cast<std::int16_t>(n.sigma > 0 ? std::clamp(std::lround(gn(g)), -8192L, 8191L) : u(g));
+    }));
+    EXPECT_TRUE(st.not_ellipse);
+    // Far above the threshold, or no ellipse at all (-1: the small blob off the moments' centre).
+    EXPECT_TRUE(st.fit_residual < 0 || st.fit_residual > 1.8 * FrontEndState::kMaxFitResidual) << st.fit_residual;
+    EXPECT_FALSE(st.corr.valid);
+    EXPECT_EQ(st.corr.gain1, good.gain1);  // withdrawn, not changed
+    EXPECT_EQ(frontend_status_bits(st) & rlg::fw::status_bits::kNoValidSignal, rlg::fw::status_bits::kNoValidSignal);
+    EXPECT_EQ((frontend_status_bits(st) & rlg::fw::status_bits::kSignalLossCh1) != 0, n.small);
+  }
+  // One photodiode on both inputs: a line, no ellipse.
+  {
+    double psi = 0;
+    std::normal_distribution<double> gn(0, 2.5);
+    ASSERT_TRUE(feed_points(st, [&](std::int16_t& x, std::int16_t& y) {
+      psi += 0.37;
+      x = static_cast<std::int16_t>(std::lround(6000 * std::sin(psi) + gn(g)));
+      y = static_cast<std::int16_t>(std::lround(5900 * std::sin(psi) + gn(g)));
+    }));
+    EXPECT_TRUE(st.not_ellipse);
+    EXPECT_FALSE(st.corr.valid);
+  }
+  // The beat again: valid, and the verdict cleared.
+  st.solves = 0;
+  feed(st, Truth{98.3, -65.5, 6553.6, 6389.8, 0.5 * M_PI / 180}, 2.5, g);
+  EXPECT_TRUE(st.corr.valid);
+  EXPECT_FALSE(st.not_ellipse);
+  EXPECT_EQ(frontend_status_bits(st), 0u);
 }

@@ -51,7 +51,7 @@ TEST(SignalMonitor, ClipAndSignalLossAndSkipsAreRaisedWhereTheyHappen) {
   ChannelRange full{-6000, 6000, -5900, 5900};
   // A healthy signal: nothing.
   for (int i = 0; i < 10; ++i) EXPECT_EQ(signal_monitor_block(st, full, 1024, 0), 0u);
-  EXPECT_EQ(signal_monitor_loss(st, false, false), 0u);
+  EXPECT_EQ(signal_monitor_loss(st, 0), 0u);
   // A code at a rail: adc_clip in that block only.
   ChannelRange clip{-8192, 6000, -5900, 5900};
   EXPECT_EQ(signal_monitor_block(st, clip, 1024, 0), sb::kAdcClip);
@@ -61,15 +61,46 @@ TEST(SignalMonitor, ClipAndSignalLossAndSkipsAreRaisedWhereTheyHappen) {
   std::uint32_t loss = 0;
   for (int i = 0; i < 6; ++i) {
     (void)signal_monitor_block(st, flat2, 1024, 0);
-    loss |= signal_monitor_loss(st, false, false);
+    loss |= signal_monitor_loss(st, 0);
   }
   EXPECT_EQ(loss, sb::kSignalLossCh2);
   // The front end's own verdict adds channel 1.
-  EXPECT_EQ(signal_monitor_loss(st, true, false), sb::kSignalLossCh1 | sb::kSignalLossCh2);
+  EXPECT_EQ(signal_monitor_loss(st, sb::kSignalLossCh1), sb::kSignalLossCh1 | sb::kSignalLossCh2);
   // The signal comes back: cleared after the next whole span.
   for (int i = 0; i < 6; ++i) (void)signal_monitor_block(st, full, 1024, 0);
-  EXPECT_EQ(signal_monitor_loss(st, false, false), 0u);
+  EXPECT_EQ(signal_monitor_loss(st, 0), 0u);
   // A two-quadrant jump in a block: counter_skip once.
   EXPECT_EQ(signal_monitor_block(st, full, 1024, 1), sb::kCounterSkip);
   EXPECT_EQ(signal_monitor_block(st, full, 1024, 1), 0u);
+}
+
+// no_valid_signal from the spans: exactly one channel lost for
+// kOneLostSpans half periods in a row (a dead or railed photodiode while the
+// other swings); not before, not when both stand still (a locked gyro), and
+// cleared by the first span with both channels back.
+TEST(SignalMonitor, OneChannelLostForEightHalfPeriodsIsNoValidSignal) {
+  SignalMonitorState st;
+  signal_monitor_init(st, -8192, 8191, 409, 2785);
+  const ChannelRange full{-6000, 6000, -5900, 5900}, dead2{-6000, 6000, 3, 9}, still{3000, 3010, -4000, -3995};
+  auto spans = [&](const ChannelRange& r, std::uint32_t n) {  // n whole spans of 2785 samples, in blocks of 557
+    std::uint32_t bits = 0;
+    for (std::uint32_t i = 0; i < 5 * n; ++i) {
+      (void)signal_monitor_block(st, r, 557, 0);
+      bits |= signal_monitor_loss(st, 0);
+    }
+    return bits;
+  };
+  EXPECT_EQ(spans(full, 3), 0u);
+  EXPECT_EQ(spans(dead2, SignalMonitorState::kOneLostSpans - 1), sb::kSignalLossCh2);  // not yet
+  EXPECT_EQ(spans(dead2, 1), sb::kSignalLossCh2 | sb::kNoValidSignal);                  // the 8th
+  EXPECT_EQ(spans(full, 1) & sb::kNoValidSignal, sb::kNoValidSignal);                   // the span closing still says so
+  EXPECT_EQ(signal_monitor_loss(st, 0), 0u);                                            // then it is gone
+  EXPECT_EQ(spans(still, 20), sb::kSignalLossCh1 | sb::kSignalLossCh2);                 // both still: no verdict
+  // Interrupted runs do not add up.
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(spans(dead2, SignalMonitorState::kOneLostSpans - 1) & sb::kNoValidSignal, 0u);
+    (void)spans(still, 1);
+  }
+  // The front end's verdict bits pass through.
+  EXPECT_EQ(signal_monitor_loss(st, sb::kNoValidSignal) & sb::kNoValidSignal, sb::kNoValidSignal);
 }

@@ -16,11 +16,27 @@
 // solved every 16384 points (0.35 s at 718 crossings/s). The solve is not on
 // the per-sample path; it uses only IEEE double arithmetic (sqrt is IEEE
 // exact), so host and target agree bit for bit.
+//
+// Each solve also judges its points: are they a Lissajous ellipse at all?
+// The fit minimises sum (g(X, Y) - 1)^2 over the conic g = A X^2 + B XY +
+// C Y^2 + D X + E Y; at its solution that sum is n - c.r (c the conic, r the
+// right-hand side, both at hand), and divided by the ellipse's own level k
+// (g - 1 = k (rho^2 - 1), rho the radius in units of the fitted ellipse) it
+// gives rms(rho^2 - 1), twice the rms relative radial spread of the points
+// about the ellipse: ~1e-3 for a beat (the ADC noise), 0.7 for a cloud of
+// Gaussian noise, 0.53 for uniform noise. Above kMaxFitResidual (or when no
+// ellipse fits: the conic is not one, or its quadrature error passes 30 deg,
+// as when both inputs carry the same photodiode) the points are no
+// interferometer signal: `not_ellipse` is set and the correction is withdrawn
+// (corr.valid false), so no crossing is analysed until a fit passes again.
+// The verdict is made on every solve, whatever the amplitudes (small noise
+// is noise too); a correction is only made when neither channel is lost.
 #pragma once
 
 #include <cstdint>
 
 #include "rlg/fw/sample_ring.hpp"
+#include "rlg/fw/status.hpp"
 
 namespace rlg::fw {
 
@@ -41,6 +57,14 @@ struct FrontEndCorrection {
 };
 
 struct FrontEndState {
+  /// Largest rms(rho^2 - 1) of a fit that is taken for a beat (see above).
+  /// Measured (tests/firmware/test_plausibility.cpp): the genuine variants
+  /// 0.00076 to 0.0081 (photodiode bandwidths mismatched), photodiode 1
+  /// clipped at 1.15 V of a +-1 V range 0.064, at 2 V 0.18; noise 0.48
+  /// (Gaussian clipped at the rails) to 0.71, a channel replaced by noise
+  /// 0.48. 0.25 sits 3.9x above the clipped ADC and 1.9x under the least
+  /// noise.
+  static constexpr double kMaxFitResidual = 0.25;
   static constexpr int kMoments = 14;
   static constexpr std::uint32_t kSubBlock = 1024;  ///< points per int64 sub-block
   static constexpr std::uint32_t kSolveEvery = 16384;  ///< points per solve
@@ -54,7 +78,14 @@ struct FrontEndState {
   bool loss1, loss2;             ///< latest verdicts
   std::uint32_t solves;          ///< number of successful solves
   FrontEndCorrection corr;
+  bool not_ellipse;              ///< latest verdict: the points lie on no ellipse (noise); correction withdrawn
+  double fit_residual;           ///< latest fit's rms(rho^2 - 1); -1 when the conic was no ellipse (for status and tools)
+  std::uint32_t attempts;        ///< number of solves attempted (each gives the verdicts above)
+  std::uint32_t verdict_bits;    ///< the verdicts as status bits: kSignalLossCh1/Ch2 (loss1/loss2), kNoValidSignal (not_ellipse)
 };
+
+/// The front end's verdicts as status bits (frontend_solve() sets them).
+inline std::uint32_t frontend_status_bits(const FrontEndState& st) { return st.verdict_bits; }
 
 void frontend_init(FrontEndState& st, int adc_bits);
 

@@ -69,7 +69,9 @@ void record_take(RecordStatusState& st, std::uint64_t end_sample, std::uint32_t&
 /// The record of a sync stage output instant, numbered `sequence`: X, Y, Z
 /// and G = X from the instant, its period's status (plus
 /// status_bits::kNoTurnaroundSync when it was made from the raw counter) and
-/// crossings. The period's slot is taken in every case; false for the base
+/// crossings. A period flagged status_bits::kNoValidSignal claims no
+/// crossings: its record carries 0 crossings and Y = Z = 0 (X and the flag
+/// stay). The period's slot is taken in every case; false for the base
 /// instant, which makes no record.
 bool record_make(RecordStatusState& st, const SyncOutput& o, std::uint32_t sequence, OutputRecord& r);
 

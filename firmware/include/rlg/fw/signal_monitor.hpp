@@ -7,7 +7,17 @@
 //     loss threshold (5 % of full scale);
 //   - counter_skip: the counter met a two-quadrant jump in the block.
 // The front end's own amplitude verdicts (frontend_filter) are combined with
-// these by the caller.
+// these by the caller, and so is its ellipse verdict, into
+//   - no_valid_signal: the two channels are no quadrature pair of a beat:
+//     exactly one of them has lost its signal while the other still swings,
+//     for kOneLostSpans half periods in a row (a dead photodiode, a channel
+//     stuck at a rail or unplugged), or the front end's last fit found its
+//     points on no ellipse (noise). Both channels standing still do not
+//     raise it: a locked gyro (the dither stopped) looks the same, and
+//     signal_loss_ch1/ch2 and the turnaround watchdog say what is known. The
+//     run of half periods lets a gyro that locks as it starts (the phase
+//     settling with the time constant 1/W_L, 3.5 ms on the paper gyro, can
+//     move one channel and hardly the other for a few half periods) pass.
 //
 // The unit: signal_monitor_init(), signal_monitor_block() (one call per
 // block, on the block's range), and the range kernels channel_range_block()
@@ -41,6 +51,9 @@ void channel_range_block(const std::int16_t* in, std::uint32_t pairs, ChannelRan
 void channel_range_ref(const std::int16_t* in, std::uint32_t pairs, ChannelRange& r);
 
 struct SignalMonitorState {
+  /// Half periods in a row with exactly one channel lost before
+  /// no_valid_signal (11 ms at 359 Hz; a settling lock-in lasts ~5 ms).
+  static constexpr std::uint32_t kOneLostSpans = 8;
   std::int32_t code_min = 0, code_max = 0;   ///< the ADC's rails
   std::int32_t min_range_codes = 0;          ///< a channel's range over a half period below this: signal lost
   std::uint32_t span_length = 0;             ///< samples per verdict: the nominal dither half period
@@ -48,6 +61,8 @@ struct SignalMonitorState {
   std::uint64_t span_samples = 0;
   bool loss1 = false, loss2 = false;         ///< the latest verdicts
   std::uint32_t skips_seen = 0;              ///< the counter's skips at the last block
+  std::uint32_t one_lost_spans = 0;          ///< spans in a row with exactly one channel lost (saturates at kOneLostSpans)
+  std::uint32_t span_bits = 0;               ///< the verdicts as status bits (loss, no_valid_signal), set per span
 };
 
 /// `loss_threshold_codes` is the front end's (5 % of full scale); a
@@ -63,9 +78,15 @@ void signal_monitor_init(SignalMonitorState& st, std::int32_t code_min, std::int
 inline std::uint32_t signal_monitor_block(SignalMonitorState& st, const ChannelRange& block, std::uint32_t pairs,
                                           std::uint32_t counter_skips);
 
-/// The signal-loss bits (kSignalLossCh1, kSignalLossCh2) from the latest
-/// span verdicts and the front end's own amplitude verdicts.
-inline std::uint32_t signal_monitor_loss(const SignalMonitorState& st, bool frontend_loss1, bool frontend_loss2);
+/// The signal-loss bits (kSignalLossCh1, kSignalLossCh2) of the latest
+/// span verdicts, and kNoValidSignal when exactly one channel was lost over
+/// the last kOneLostSpans spans, joined with the front end's own verdicts
+/// as bits (`frontend_bits`: frontend_status_bits(), the same bits from its
+/// amplitudes and its ellipse fit). The verdicts are kept as bits when they
+/// are made (per span, per solve), so a block pays one OR.
+inline std::uint32_t signal_monitor_loss(const SignalMonitorState& st, std::uint32_t frontend_bits) {
+  return st.span_bits | frontend_bits;
+}
 
 // --- implementation -------------------------------------------------------
 
@@ -84,6 +105,13 @@ inline std::uint32_t signal_monitor_block(SignalMonitorState& st, const ChannelR
   if (st.span_samples >= st.span_length) {
     st.loss1 = s.hi1 - s.lo1 < st.min_range_codes;
     st.loss2 = s.hi2 - s.lo2 < st.min_range_codes;
+    if (st.loss1 == st.loss2) {
+      st.one_lost_spans = 0;
+    } else if (st.one_lost_spans < SignalMonitorState::kOneLostSpans) {
+      ++st.one_lost_spans;
+    }
+    st.span_bits = (st.loss1 ? status_bits::kSignalLossCh1 : 0U) | (st.loss2 ? status_bits::kSignalLossCh2 : 0U) |
+                   (st.one_lost_spans >= SignalMonitorState::kOneLostSpans ? status_bits::kNoValidSignal : 0U);
     s.lo1 = s.lo2 = INT32_MAX;
     s.hi1 = s.hi2 = INT32_MIN;
     st.span_samples = 0;
@@ -95,12 +123,6 @@ inline std::uint32_t signal_monitor_block(SignalMonitorState& st, const ChannelR
   return flags;
 }
 
-inline std::uint32_t signal_monitor_loss(const SignalMonitorState& st, bool frontend_loss1, bool frontend_loss2) {
-  std::uint32_t flags = 0;
-  if (st.loss1 || frontend_loss1) flags |= status_bits::kSignalLossCh1;
-  if (st.loss2 || frontend_loss2) flags |= status_bits::kSignalLossCh2;
-  return flags;
-}
 
 
 }  // namespace rlg::fw
