@@ -5,13 +5,36 @@ namespace rlg::fw {
 
 namespace {
 
+/// The dither frequency check on a firing whose extreme is at (the low 32
+/// bits of) sample `extreme`: the whole period since the firing before the
+/// last one counts against the frequency when it lies outside the 5 % band
+/// and within 1/16 of the period before it (a dither is regular: the
+/// turnarounds noise makes are not, and never add up to a wrong
+/// frequency). (The first two firings judge periods from sample 0: at most
+/// two bits of the first history, which cannot make 12.) A few
+/// instructions, once per turnaround.
+inline void frequency_check(CrossingDetectState& st, std::uint32_t extreme) {
+  const std::uint32_t period = extreme - st.extreme_prev2;
+  st.extreme_prev2 = st.extreme_prev;
+  st.extreme_prev = extreme;
+  const std::uint32_t last = st.period_last;
+  st.period_last = period;
+  const std::uint32_t change = period > last ? period - last : last - period;
+  const std::uint32_t off = period - st.period_lo > st.period_span && change <= last >> 4 ? 1U : 0U;
+  const std::uint32_t h = (st.period_history << 1) | off;
+  st.period_history = h;
+  st.periods_off += off - ((h >> CrossingDetectState::kPeriodHistory) & 1U);  // the bit that left the window
+  st.frequency_off = st.periods_off >= CrossingDetectState::kPeriodsOff;
+}
+
 /// A confirmed turnaround at sample n (count `count`): queue its window.
-void on_fire(CrossingDetectState& st, std::uint64_t n, std::int64_t count, int fired) {
+[[gnu::always_inline]] inline void on_fire(CrossingDetectState& st, std::uint64_t n, std::int64_t count, int fired) {
   st.last_fire_sample = n;
   st.count_at_last_fire = count;
   if (st.n_pending < CrossingDetectState::kMaxPending) {
     st.pending[st.n_pending++] = PendingWindow{st.trigger.reported_sample, fired > 0 ? -1 : +1};
   }
+  frequency_check(st, static_cast<std::uint32_t>(st.trigger.reported_sample));
 }
 
 /// trigger_update() on every 4th sample from block offset i on, while the
@@ -134,6 +157,14 @@ void crossing_detect_init(CrossingDetectState& st, std::int32_t hysteresis_count
   trigger_init(st.trigger, hysteresis_counts);
   st.half_period_nominal = half_period_nominal;
   st.half_period_q16 = static_cast<samples_q16>(half_period_nominal) << 16;
+  // Within 5 % in frequency: f_d / 1.05 < f < f_d / 0.95, so a whole period P
+  // (nominal P0 = 2 x the half period) is in [P0 / 1.05, P0 / 0.95] =
+  // [20 P0 / 21, 20 P0 / 19], rounded inwards.
+  const std::uint64_t p0x20 = 40ULL * half_period_nominal;
+  const auto lo = static_cast<std::uint32_t>((p0x20 + 20) / 21);
+  const auto hi = static_cast<std::uint32_t>(p0x20 / 19);
+  st.period_lo = lo;
+  st.period_span = hi - lo;
 }
 
 void trigger_block(CrossingDetectState& st, const RingEntry* ring, std::uint64_t first, std::uint32_t pairs,

@@ -184,7 +184,7 @@ Status pipeline_process(PipelineState& st, const std::int16_t* in, std::uint32_t
   // the instants no turnaround completed in time.
   sync_for_each_instant(st.sync, first, st.n_next,
                         [&st](std::uint64_t t) { sync_snapshot(st.sync, CounterSnapshot{t, counter_phase(st, t)}); });
-  record_flag(st.records, first, turnaround_watchdog(st.detect, st.n_next, st.counter.count_x4));
+  record_flag(st.records, first, turnaround_watchdog(st.detect, st.n_next, st.counter.count_x4, st.fe.corr.valid));
   if (st.n_next > st.d.fallback_lag_samples) {
     sync_expire(st.sync, st.n_next - st.d.fallback_lag_samples, [&st](const SyncOutput& o) { step_record(st, o); });
   }

@@ -71,6 +71,13 @@ void expect_same(const CrossingDetectState& a, const CrossingDetectState& b) {
   }
   ASSERT_EQ(a.last_fire_sample, b.last_fire_sample);
   ASSERT_EQ(a.count_at_last_fire, b.count_at_last_fire);
+  // The dither frequency check.
+  ASSERT_EQ(a.extreme_prev, b.extreme_prev);
+  ASSERT_EQ(a.extreme_prev2, b.extreme_prev2);
+  ASSERT_EQ(a.period_history, b.period_history);
+  ASSERT_EQ(a.periods_off, b.periods_off);
+  ASSERT_EQ(a.period_last, b.period_last);
+  ASSERT_EQ(a.frequency_off, b.frequency_off);
 }
 
 }  // namespace
@@ -135,8 +142,95 @@ TEST(TurnaroundTrigger, TheWatchdogTellsAStoppedDitherFromAnInputAboveTheBias) {
   // Fired at sample 1000 with count 50.
   st.last_fire_sample = 1000;
   st.count_at_last_fire = 50;
-  EXPECT_EQ(turnaround_watchdog(st, 1000 + 4 * 2785, 60), 0u);  // not yet four half periods
-  EXPECT_EQ(turnaround_watchdog(st, 1001 + 4 * 2785, 60), rlg::fw::status_bits::kDitherStopped);
-  EXPECT_EQ(turnaround_watchdog(st, 1001 + 4 * 2785, 50 + 257), rlg::fw::status_bits::kAboveDitherBias);
-  EXPECT_EQ(turnaround_watchdog(st, 1001 + 4 * 2785, 50 - 257), rlg::fw::status_bits::kAboveDitherBias);
+  EXPECT_EQ(turnaround_watchdog(st, 1000 + 4 * 2785, 60, false), 0u);  // not yet four half periods
+  EXPECT_EQ(turnaround_watchdog(st, 1001 + 4 * 2785, 60, false), rlg::fw::status_bits::kDitherStopped);
+  EXPECT_EQ(turnaround_watchdog(st, 1001 + 4 * 2785, 50 + 257, false), rlg::fw::status_bits::kAboveDitherBias);
+  EXPECT_EQ(turnaround_watchdog(st, 1001 + 4 * 2785, 50 - 257, false), rlg::fw::status_bits::kAboveDitherBias);
+}
+
+namespace {
+
+/// The trigger (block kernel) on `counts` in blocks of 1024, nominal half
+/// period `half`: the bits the watchdog gives after each block (with the
+/// front end's correction held), OR'ed, and the block after which
+/// kDitherFrequencyOff first came (-1 never).
+struct FrequencyRun {
+  std::uint32_t bits = 0;
+  std::int64_t first_off = -1;
+  CrossingDetectState st;
+};
+FrequencyRun run_frequency_check(const std::vector<std::int64_t>& counts, std::uint32_t half) {
+  FrequencyRun out;
+  crossing_detect_init(out.st, 8, half);
+  std::vector<RingEntry> ring(kRingSamples);
+  std::int64_t base = counts[0];
+  for (std::uint64_t done = 0; done < counts.size();) {
+    const auto b = static_cast<std::uint32_t>(std::min<std::uint64_t>(1024, counts.size() - done));
+    for (std::uint32_t i = 0; i < b; ++i) {
+      ring[(done + i) & kRingMask] = RingEntry{0, 0, static_cast<std::int32_t>(static_cast<std::uint32_t>(counts[done + i]))};
+    }
+    trigger_block(out.st, ring.data(), done, b, base);
+    out.st.n_pending = 0;
+    done += b;
+    base = counts[done - 1];
+    const std::uint32_t bits = turnaround_watchdog(out.st, done, base, true);
+    out.bits |= bits;
+    if ((bits & rlg::fw::status_bits::kDitherFrequencyOff) && out.first_off < 0) out.first_off = static_cast<std::int64_t>(done);
+  }
+  return out;
+}
+
+}  // namespace
+
+// The dither frequency check on the trigger's extremes: a dither 4.5 % off
+// its nominal frequency passes, 5.5 % (either way), half and twice the
+// nominal are off -- after 12 regular whole periods -- and the check says
+// what it measured; turnarounds at random intervals (noise) are never a
+// wrong frequency; nor is a stopped dither; and without the front end's
+// correction the bit is held back.
+TEST(TurnaroundTrigger, TheDitherFrequencyCheckFlagsMoreThanFivePercentOff) {
+  const std::uint32_t half = 2785;  // 359 Hz at 2 MHz
+  const double nominal_period = 2.0 * half;
+  struct Case {
+    const char* name;
+    double frequency_ratio;  // measured / nominal
+    bool off;
+  };
+  for (const Case c : {Case{"on nominal", 1.0, false}, Case{"4.5 % fast", 1.045, false}, Case{"4.5 % slow", 0.955, false},
+                       Case{"5.5 % fast", 1.055, true}, Case{"5.5 % slow", 0.945, true}, Case{"half", 0.5, true},
+                       Case{"twice", 2.0, true}}) {
+    SCOPED_TRACE(c.name);
+    const double period = nominal_period / c.frequency_ratio;
+    const FrequencyRun r = run_frequency_check(dither_counts(static_cast<std::uint64_t>(40 * period), 4 * 66.0, period, 0.002, 0, 7), half);
+    EXPECT_EQ((r.bits & rlg::fw::status_bits::kDitherFrequencyOff) != 0, c.off);
+    EXPECT_NEAR(static_cast<double>(dither_measured_millihz(r.st, 2'000'000)) / 1000.0, 359.066 * c.frequency_ratio,
+                0.005 * 359.066 * c.frequency_ratio);  // one whole period, to the trigger's 4 samples
+    if (c.off) {
+      // Twelve whole periods counted against it, and two firings to begin: 14 periods and a block.
+      EXPECT_LE(static_cast<double>(r.first_off), 14 * period + 1024 + 2 * half);
+    }
+  }
+  // Turnarounds of noise: a random walk of the count, extremes at random intervals.
+  {
+    std::mt19937 g(9);
+    std::uniform_int_distribution<int> step(-1, 1);
+    std::vector<std::int64_t> walk(2'000'000);
+    std::int64_t v = 0;
+    for (auto& w : walk) w = v += step(g);
+    const FrequencyRun r = run_frequency_check(walk, half);
+    EXPECT_GT(r.st.period_history, 0u);  // it did see (off-band) periods
+    EXPECT_EQ(r.bits & rlg::fw::status_bits::kDitherFrequencyOff, 0u);
+  }
+  // A stopped dither: no firing, the watchdog speaks instead.
+  {
+    const FrequencyRun r = run_frequency_check(std::vector<std::int64_t>(100'000, 5), half);
+    EXPECT_EQ(r.bits, rlg::fw::status_bits::kDitherStopped);
+  }
+  // Held back without the front end's correction (the turnarounds may be noise's).
+  {
+    const double period = nominal_period / 2.0;
+    FrequencyRun r = run_frequency_check(dither_counts(static_cast<std::uint64_t>(40 * period), 4 * 66.0, period, 0, 0, 3), half);
+    ASSERT_TRUE(r.st.frequency_off);
+    EXPECT_EQ(turnaround_watchdog(r.st, static_cast<std::uint64_t>(40 * period), 0, false), 0u);
+  }
 }

@@ -12,9 +12,19 @@
 //
 // The unit also keeps what follows from the turnarounds' timing: the windows
 // waiting for their samples, the dither half period measured from the
-// analysed turnarounds (the dither-free phase needs w_d), and the watchdog
+// analysed turnarounds (the dither-free phase needs w_d), the watchdog
 // that says when turnarounds stopped coming (the dither stopped, or the
-// input exceeds the dither bias).
+// input exceeds the dither bias), and the dither frequency check: each
+// firing closes a whole dither period since the firing before the last one
+// (a maximum to a maximum, a minimum to a minimum: immune to the alternating
+// spacing an input rate gives), and a period more than 5 % from the nominal
+// one in frequency and within 1/16 of the period before it (regular, as a
+// dither is and noise's turnarounds are not) counts against it; when 12 of
+// the last 16 periods do, the dither frequency is off (a wrong sample rate
+// or nominal frequency).
+// Whole periods from the trigger's extremes need no crossing analysis and
+// are not limited to a factor 2 of nominal, as the half period that feeds
+// the analysis is.
 //
 // Block kernel and reference (the CMSIS-DSP triple):
 //   crossing_detect_init()   the state;
@@ -64,6 +74,17 @@ struct CrossingDetectState {
   std::uint32_t t0_count = 0;           ///< turnarounds analysed (saturates at 2)
   samples_q16 half_period_q16 = 0;      ///< measured dither half period (IIR), samples Q.16
   std::uint32_t half_period_nominal = 0;///< fs / (2 f_d), samples
+  // Dither frequency check, on the trigger's extremes (low 32 bits of the
+  // sample index: whole periods are far shorter than 2^32 samples).
+  static constexpr std::uint32_t kPeriodHistory = 16;  ///< whole periods judged together
+  static constexpr std::uint32_t kPeriodsOff = 12;     ///< of them off by > 5 %: the frequency is off
+  std::uint32_t extreme_prev = 0, extreme_prev2 = 0;   ///< the last two firings' extremes
+  std::uint32_t period_lo = 0;          ///< whole periods in [period_lo, period_lo + period_span] are within 5 %
+  std::uint32_t period_span = 0;
+  std::uint32_t period_history = 0;     ///< one bit per whole period, newest in bit 0: 1 = off by > 5 % (and regular)
+  std::uint32_t periods_off = 0;        ///< set bits among the newest kPeriodHistory of period_history
+  std::uint32_t period_last = 0;        ///< the latest whole period, samples (also for the message of a tool)
+  bool frequency_off = false;           ///< periods_off >= kPeriodsOff
 };
 
 void trigger_init(TurnaroundTriggerState& st, std::int32_t hysteresis_counts);
@@ -127,8 +148,18 @@ inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16);
 /// `n`, with the count `count_now`: no firing for four nominal half periods
 /// means the dither stopped (status_bits::kDitherStopped) or, when the
 /// counter ran more than 256 counts meanwhile, an input above the dither
-/// bias (kAboveDitherBias). Returns the bits (0 while turnarounds come).
-inline std::uint32_t turnaround_watchdog(const CrossingDetectState& st, std::uint64_t n, std::int64_t count_now);
+/// bias (kAboveDitherBias). While turnarounds come: kDitherFrequencyOff when
+/// the frequency check says so and `signal_valid` (the front end holds a
+/// correction: the turnarounds are a beat's, not noise's), else 0.
+inline std::uint32_t turnaround_watchdog(const CrossingDetectState& st, std::uint64_t n, std::int64_t count_now,
+                                         bool signal_valid);
+
+/// The dither frequency the check measured last (one whole period, good to
+/// a few samples in thousands), milli-Hz, at sample rate `fs_hz`; 0 before
+/// any.
+inline std::uint64_t dither_measured_millihz(const CrossingDetectState& st, std::uint32_t fs_hz) {
+  return st.period_last == 0 ? 0 : (std::uint64_t{fs_hz} * 1000U + st.period_last / 2) / st.period_last;
+}
 
 // --- implementation (inline: once per block or per crossing) ----------------
 
@@ -143,9 +174,12 @@ inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16) {
   st.t0_count = st.t0_count < 2 ? st.t0_count + 1 : 2;
 }
 
-inline std::uint32_t turnaround_watchdog(const CrossingDetectState& st, std::uint64_t n, std::int64_t count_now) {
+inline std::uint32_t turnaround_watchdog(const CrossingDetectState& st, std::uint64_t n, std::int64_t count_now,
+                                         bool signal_valid) {
   const std::uint64_t timeout = 4ULL * st.half_period_nominal;
-  if (!(n > timeout && n - st.last_fire_sample > timeout)) return 0;
+  if (!(n > timeout && n - st.last_fire_sample > timeout)) {
+    return st.frequency_off && signal_valid ? status_bits::kDitherFrequencyOff : 0U;
+  }
   const std::int64_t moved = count_now - st.count_at_last_fire;
   const bool running = moved > 256 || moved < -256;
   return running ? status_bits::kAboveDitherBias : status_bits::kDitherStopped;
