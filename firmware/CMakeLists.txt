@@ -12,6 +12,7 @@ add_library(rlg_firmware STATIC
   src/sync_lowpass.cpp
   src/output_record.cpp
   src/calibration_estimator.cpp
+  src/orientation_check.cpp
   src/pipeline.cpp
   src/can_protocol.cpp
   src/can_node.cpp)

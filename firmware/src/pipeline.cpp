@@ -18,12 +18,13 @@ void deliver_crossing(const PipelineState& st, const CrossingResult& c) {
 
 /// Stage 7 and eq. 6: a sync output instant becomes a record; an unflagged
 /// one feeds the on-device estimator (which may put a new a, b in force
-/// for this very record), then G, then the sinks.
+/// for this very record) and the orientation check, then G, then the sinks.
 void step_record(PipelineState& st, const SyncOutput& o) {
   OutputRecord r;  // record_make() sets every field (no memset on the target's per-record path)
   if (!record_make(st.records, o, st.sequence, r)) return;  // the base instant
   (void)estimator_take_record(st.estimator, r, st.compensation);
-  r.status |= estimator_status_bits(st.estimator);
+  orientation_take_record(st.orientation, r);
+  r.status |= estimator_status_bits(st.estimator) | orientation_status_bits(st.orientation);
   r.g_q24 = compensate(st.compensation, r.x_q24, r.y_q16, r.z_q16);
   ++st.sequence;
   deliver_record(st, r);
@@ -128,6 +129,7 @@ Status pipeline_reset(PipelineState& st, const PipelineConfig& cfg) {
   sync_init(st.sync, d.output_period_samples, d.boxcar);
   record_status_init(st.records, d.output_period_samples);
   estimator_init(st.estimator, cfg.estimator);
+  orientation_init(st.orientation, cfg.compensation, cfg.output_rate_millihz);
   st.compensation = cfg.compensation;
   st.n_next = 0;
   st.sequence = 0;
@@ -199,6 +201,7 @@ Status pipeline_set_compensation(PipelineState& st, const CompensationConfig& c)
   if (s != Status::Ok) return s;
   st.cfg.compensation = c;
   st.compensation = c;
+  orientation_init(st.orientation, c, st.cfg.output_rate_millihz);  // the new reference
   return Status::Ok;
 }
 

@@ -30,6 +30,7 @@
 #include "rlg/fw/crossing_detect.hpp"
 #include "rlg/fw/crossing_error.hpp"
 #include "rlg/fw/frontend_filter.hpp"
+#include "rlg/fw/orientation_check.hpp"
 #include "rlg/fw/output_record.hpp"
 #include "rlg/fw/pipeline_config.hpp"
 #include "rlg/fw/sample_ring.hpp"
@@ -73,6 +74,8 @@ struct PipelineState {
   std::uint32_t n_record_sinks;
   CrossingSink crossing_sinks[kMaxCrossingSinks];
   std::uint32_t n_crossing_sinks;
+
+  OrientationCheckState orientation;    ///< the channels' orientation against the configured calibration (per record; last, off the hot offsets)
 };
 
 /// Validate `cfg`, zero the state, precompute the window weights, and set

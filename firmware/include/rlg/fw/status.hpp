@@ -42,6 +42,7 @@ inline constexpr std::uint32_t kCrossingRejected = 1U << 8;  ///< a crossing ana
 inline constexpr std::uint32_t kNoTurnaroundSync = 1U << 9;  ///< record made from the raw counter (no turnarounds bracket it)
 inline constexpr std::uint32_t kEstimating = 1U << 10;       ///< on-device estimation of a, b still filling its first window (G = X or the configured a, b)
 inline constexpr std::uint32_t kNoValidSignal = 1U << 11;    ///< the photodiodes do not carry a quadrature pair (noise, one channel dead or at a rail): no crossings claimed
+inline constexpr std::uint32_t kOrientationReversed = 1U << 12;  ///< the lock-in signature mirrors the calibration in force: a swapped or inverted channel
 inline constexpr std::uint32_t kDitherFrequencyOff = 1U << 13;   ///< the measured dither frequency is more than 5 % from the nominal one
 }  // namespace status_bits
 
