@@ -138,7 +138,9 @@ std::string status_names(std::uint32_t s) {
       {sb::kAboveDitherBias, "above_dither_bias"}, {sb::kSampleGap, "sample_gap"},
       {sb::kCounterSkip, "counter_skip"},   {sb::kFrontEndNotReady, "front_end_not_ready"},
       {sb::kCrossingRejected, "crossing_rejected"}, {sb::kNoTurnaroundSync, "no_turnaround_sync"},
-      {sb::kEstimating, "estimating"},      {fw::can::kStatusCanSaturated, "can_saturated"}};
+      {sb::kEstimating, "estimating"},      {sb::kNoValidSignal, "no_valid_signal"},
+      {sb::kOrientationReversed, "orientation_reversed"}, {sb::kDitherFrequencyOff, "dither_frequency_off"},
+      {fw::can::kStatusCanSaturated, "can_saturated"}};
   std::string out;
   std::uint32_t known = 0;
   for (const auto& [bit, name] : names) {

@@ -82,8 +82,28 @@ void write_crossing(void* ctx, const rlg::fw::CrossingResult& c) {
   }
 }
 
+/// A raw capture whose dither measures more than 5 % from the nominal
+/// frequency (status_bits::kDitherFrequencyOff) was given a wrong --fs or
+/// --dither-frequency: everything the firmware makes of it is wrong, so it
+/// is refused (exit 2) before any output is written.
+int refuse_dither_frequency(const rlg::fw::PipelineState& st, double fs, double dither_hz) {
+  const double measured_hz =
+      static_cast<double>(rlg::fw::dither_measured_millihz(st.detect, st.cfg.sample_rate_hz)) / 1000.0;
+  // The sample rate the nominal dither implies, to 4 significant digits (the
+  // measurement is good to ~1e-4).
+  const double implied_fs = std::stod(fmt::format("{:.4g}", fs * dither_hz / measured_hz));
+  fmt::print(stderr,
+             "rlg-run: the dither measures {:.2f} Hz in this capture, more than 5 % from the nominal {:.2f} Hz: "
+             "--fs or --dither-frequency is wrong. If the dither is {:.2f} Hz the capture was sampled at about "
+             "{:.0f} Hz (--fs {:.0f}); if it was sampled at {:.0f} Hz the dither is about {:.2f} Hz "
+             "(--dither-frequency {:.2f}). Nothing written.\n",
+             measured_hz, dither_hz, dither_hz, implied_fs, implied_fs, fs, measured_hz, measured_hz);
+  return 2;
+}
+
 template <typename Source>
-int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quiet, const std::string& what) {
+int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quiet, const std::string& what,
+        bool refuse_wrong_dither = false, double dither_hz = 0) {
   auto st = std::make_unique<rlg::fw::PipelineState>();  // once, at start-up
   const rlg::fw::Status status = rlg::fw::pipeline_init(*st, cfg, rlg::fw::RecordSink{write_record, &out});
   if (status != rlg::fw::Status::Ok) {
@@ -100,8 +120,13 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
   auto last = t0;
   const std::int64_t total = src.total_pairs();
   std::uint64_t done = 0;
+  bool dither_off = false;
   const rlg::hal::RunEnd end = rlg::hal::run_blocks(src, *st, buf, [&](const rlg::hal::AdcRead& r) {
     done += r.pairs;
+    if (refuse_wrong_dither && st->detect.frequency_off && st->fe.corr.valid) {
+      dither_off = true;
+      return false;
+    }
     const auto now = std::chrono::steady_clock::now();
     if (!quiet && (now - last > std::chrono::milliseconds(500) || r.end)) {
       last = now;
@@ -114,6 +139,7 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
     return out.error.empty();
   });
   if (!quiet) fmt::print(stderr, "\n");
+  if (dither_off) return refuse_dither_frequency(*st, out.fs, dither_hz);
   if (!out.error.empty()) {
     fmt::print(stderr, "rlg-run: {}\n", out.error);
     return 1;
@@ -231,7 +257,11 @@ int main(int argc, char** argv) {
       outs.crossings = std::make_unique<rlg::host::OutputFile>(crossings_out);
       outs.crossings->write("t0_s,direction,phase_fringes,s_samples,sin_h1,sin_h2,p1_samples,p2_samples\n");
     }
-    const int rc = simulation ? run(*simulation, cfg, outs, quiet, what) : run(*replay, cfg, outs, quiet, what);
+    // A raw capture's --fs and --dither-frequency are the user's word: a
+    // dither that measures more than 5 % off refuses the run. (A sidecar's
+    // and a scenario's come with the samples; their records are flagged.)
+    const int rc = simulation ? run(*simulation, cfg, outs, quiet, what)
+                              : run(*replay, cfg, outs, quiet, what, !raw.empty(), dither_hz);
     if (rc != 0) return rc;
     outs.records->commit();
     if (outs.crossings) outs.crossings->commit();

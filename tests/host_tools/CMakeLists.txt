@@ -21,6 +21,16 @@ add_test(NAME rlg_run.raw_with_options COMMAND rlg-run --raw ${out}/capture/capt
 set_tests_properties(rlg_run.raw_with_options PROPERTIES FIXTURES_REQUIRED capture
   PASS_REGULAR_EXPRESSION "6000000 sample pairs .* 1 records; flags seen: none")
 
+# 2 MHz data given as 1 MHz: the dither measures at half its frequency (its
+# period at twice the nominal one). Refused with both frequencies and what
+# to give instead, exit code 2, and no output touched: the existing records
+# file keeps its bytes, the crossings file never appears.
+add_test(NAME rlg_run.raw_wrong_sample_rate_is_refused COMMAND sh -c
+         "printf keep > ${out}/wrong_fs.csv; rm -f ${out}/wrong_fs_crossings.csv; $<TARGET_FILE:rlg-run> --raw ${out}/capture/capture.bin --fs 1000000 --bits 14 --dither-frequency 359 -o ${out}/wrong_fs.csv --crossings ${out}/wrong_fs_crossings.csv -q; echo exit=$?; cat ${out}/wrong_fs.csv; echo; test -e ${out}/wrong_fs_crossings.csv && echo crossings-written; true")
+set_tests_properties(rlg_run.raw_wrong_sample_rate_is_refused PROPERTIES FIXTURES_REQUIRED capture
+  PASS_REGULAR_EXPRESSION "rlg-run: the dither measures 179\\.[0-9]+ Hz in this capture, more than 5 % from the nominal 359\\.00 Hz: --fs or --dither-frequency is wrong\\. If the dither is 359\\.00 Hz the capture was sampled at about 2000000 Hz \\(--fs 2000000\\); if it was sampled at 1000000 Hz the dither is about 179\\.[0-9]+ Hz \\(--dither-frequency 179\\.[0-9]+\\)\\. Nothing written\\.[\r\n]+exit=2[\r\n]+keep[\r\n]+$"
+  FAIL_REGULAR_EXPRESSION "crossings-written")
+
 add_test(NAME rlg_run.missing_capture COMMAND rlg-run --capture ${out}/nothing_here.json -q)
 set_tests_properties(rlg_run.missing_capture PROPERTIES
   PASS_REGULAR_EXPRESSION "rlg-run: bad capture: .*nothing_here.json: cannot open the capture sidecar")

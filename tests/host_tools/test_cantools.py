@@ -7,10 +7,15 @@ by the firmware's parser (rlg-run does not parse commands; the C++ unit tests
 do that), so here we check the encoding side: cantools' encoding of a SetA
 command equals the bytes the firmware documents.
 
+Status bits too: a raw capture of pure noise gives records flagged
+no_valid_signal (bit 11) with no crossings, decoded the same.
+
 usage: test_cantools.py RLG_RUN DBC WORKDIR
 """
 import csv
 import os
+import random
+import struct
 import subprocess
 import sys
 
@@ -121,6 +126,32 @@ def main():
             compare(records, decoded, fs)
             assert any(r["x_counts"] != r["g_counts"] for r in records), "the calibration did not act"
             print(f"ok: {name}: {len(decoded)} records decoded with cantools equal the firmware's")
+            passed += 1
+        except AssertionError as e:
+            print(f"FAIL: {name}: {e!r}")
+            failed += 1
+    # The plausibility bits travel in the status word like the others: a
+    # capture of pure noise makes records flagged no_valid_signal (bit 11),
+    # and each one decodes to the record's status.
+    noise = os.path.join(work, "noise.bin")
+    rng = random.Random(12)
+    with open(noise, "wb") as f:
+        f.write(struct.pack("<%dh" % 4_000_000, *(rng.randint(-8192, 8191) for _ in range(4_000_000))))
+    for fd in (False, True):
+        name = "noise fd" if fd else "noise classic"
+        rec_csv = os.path.join(work, f"records_{name.replace(' ', '_')}.csv")
+        log = os.path.join(work, f"frames_{name.replace(' ', '_')}.log")
+        cmd = [rlg_run, "--raw", noise, "--fs", "2000000", "--bits", "14", "--dither-frequency", "359", "-r", "100", "-q",
+               "-o", rec_csv, "--candump", log] + (["--can-fd"] if fd else [])
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        try:
+            records = read_records(rec_csv)
+            decoded = decode_log(db, log, fs)
+            compare(records, decoded, fs)
+            flagged = sum(1 for d in decoded if d["Status"] & 0x0800)
+            assert flagged >= len(decoded) - 5, (flagged, len(decoded))
+            assert all(d["Crossings"] == 0 and d["Y"] == 0 and d["Z"] == 0 for d in decoded if d["Status"] & 0x0800)
+            print(f"ok: {name}: {flagged} of {len(decoded)} records decoded with no_valid_signal (bit 11), no crossings")
             passed += 1
         except AssertionError as e:
             print(f"FAIL: {name}: {e!r}")
