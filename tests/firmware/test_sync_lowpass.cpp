@@ -7,6 +7,8 @@
 
 using namespace rlg::fw;
 
+__extension__ typedef __int128 int128;  // GCC's, for the exact reference products
+
 TEST(SyncLowpass, SameBoxcarAndInterpolationForXYZGiveExactIncrementsOfALinearSignal) {
   SyncLowpassState st;
   sync_init(st, 1000, 4);
@@ -64,4 +66,47 @@ TEST(SyncLowpass, BoxcarCutsWhiteNoiseBySqrtM) {
   };
   const double r1 = run(1), r8 = run(8);
   EXPECT_NEAR(r1 / r8, std::sqrt(8.0), 0.5);
+}
+
+// The interpolation's product in two halves equals the exact one (a
+// 128-bit reference) for every difference up to 2^48 and every fraction,
+// where the plain 64-bit product overflowed from 2^63 on: X moving 512
+// counts or more between sync samples (an input near half the dither bias;
+// noise analysed before the front end's verdict). Under UBSan: no overflow.
+TEST(SyncLowpass, InterpolationIsExactForLargeStepsToo) {
+  std::uint64_t state = 12345;
+  auto next = [&state] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return state;
+  };
+  for (int i = 0; i < 200000; ++i) {
+    const int bits = 1 + static_cast<int>(next() % 48);
+    const auto mag = static_cast<std::int64_t>(next() >> (64 - bits));
+    const std::int64_t d = (next() & 1) ? mag : -mag;
+    const auto f = static_cast<std::int64_t>(next() % ((1ULL << 30) + 1));
+    const int128 exact = (static_cast<int128>(d) * f) >> 30;  // floor: arithmetic shift
+    ASSERT_EQ(detail::times_q30(d, f), static_cast<std::int64_t>(exact)) << d << " " << f;
+  }
+  for (const std::int64_t d : {std::int64_t{0}, std::int64_t{1}, std::int64_t{-1}, std::int64_t{1} << 33, -(std::int64_t{1} << 33),
+                               (std::int64_t{1} << 48) - 1, -(std::int64_t{1} << 48)}) {
+    for (const std::int64_t f : {std::int64_t{0}, std::int64_t{1}, std::int64_t{1} << 29, std::int64_t{1} << 30}) {
+      EXPECT_EQ(detail::times_q30(d, f), static_cast<std::int64_t>((static_cast<int128>(d) * f) >> 30)) << d << " " << f;
+    }
+  }
+  // Through the filter: X jumping 10,000 counts between two sync samples
+  // gives the instant between them its exact linear share.
+  SyncLowpassState st;
+  sync_init(st, 1000, 1);
+  std::vector<SyncOutput> outs;
+  auto add = [&](double t, double x_counts) {
+    sync_add(st, SyncSample{static_cast<std::int64_t>(t * 65536.0), static_cast<std::int64_t>(x_counts * 16777216.0), 0, 0},
+             [&](const SyncOutput& o) { outs.push_back(o); });
+  };
+  add(900.0, 0.0);
+  add(1100.0, 0.0);  // instant 1000: the base
+  add(1900.0, 0.0);
+  add(2100.0, 1e4);  // instant 2000 halfway
+  ASSERT_EQ(outs.size(), 2u);
+  EXPECT_TRUE(outs[0].first);
+  EXPECT_NEAR(outs[1].x_q24 / 16777216.0, 5000.0, 1e-6);
 }

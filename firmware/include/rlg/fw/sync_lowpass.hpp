@@ -26,9 +26,10 @@ namespace rlg::fw {
 /// Scaling: times Q.16 samples (int64); X Q.24 counts (int64: +-5e11 counts,
 /// 1.6 years of 10^4 counts/s); Y, Z Q.16 samples. The interpolation
 /// fraction f = ((t - ta) << 30) / (tb - ta) is Q.30 with t - ta < 2^33
-/// (Q.16 of a 2^17-sample interval); (value difference) * f needs the
-/// difference below 2^33: a half period's change of X (< 2^31 at 128
-/// counts) and of acc (< 2^27) fit. The boxcar sums M <= 16 values (+4 bits).
+/// (Q.16 of a 2^17-sample interval); (value difference) * f >> 30 is taken
+/// in two halves (detail::times_q30()), exact for differences below 2^49
+/// (X moving 2^25 counts between sync samples). The boxcar sums M <= 16
+/// values (+4 bits).
 struct SyncSample {
   samples_q16 t_q16;  ///< sample index, Q.16
   counts_q24 x_q24;   ///< dither-free angle, counts Q.24
@@ -124,6 +125,18 @@ void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out, bool res
 // --- implementation -------------------------------------------------------
 
 namespace detail {
+/// (d * f) >> 30 for 0 <= f <= 2^30, exactly (floor), for |d| < 2^49: the
+/// product in two halves, d = dh 2^16 + dl with 0 <= dl < 2^16, so
+/// floor((dh f 2^16 + dl f) / 2^30) = (dh f + ((dl f) >> 16)) >> 14. The
+/// plain product overflows once |d| f reaches 2^63: X moving 512 counts
+/// between turnarounds (an input near half the dither bias, whose long
+/// spacing carries 550) or the analyses of noise before the front end
+/// withdraws its correction.
+inline std::int64_t times_q30(std::int64_t d, std::int64_t f) {
+  const std::int64_t dh = d >> 16;
+  const std::int64_t dl = d & 0xFFFF;
+  return (dh * f + ((dl * f) >> 16)) >> 14;
+}
 inline SyncOutput sync_emit(SyncLowpassState& st, std::uint64_t instant, std::int64_t x, std::int64_t y,
                             std::int64_t z, bool from_counter) {
   // The first synchronised record after a fallback spans the change of
@@ -205,9 +218,9 @@ void sync_add(SyncLowpassState& st, const SyncSample& raw, F&& out) {
       if (to < ta) break;
       // Linear interpolation, the same for X, Y, Z: f = (to - ta)/(tb - ta), Q.30.
       const std::int64_t f = ((to - ta) << 30) / (tb - ta);
-      const std::int64_t x = st.prev.x_q24 + (((s.x_q24 - st.prev.x_q24) * f) >> 30);
-      const std::int64_t y = st.prev.y_q16 + (((s.y_q16 - st.prev.y_q16) * f) >> 30);
-      const std::int64_t z = st.prev.z_q16 + (((s.z_q16 - st.prev.z_q16) * f) >> 30);
+      const std::int64_t x = st.prev.x_q24 + detail::times_q30(s.x_q24 - st.prev.x_q24, f);
+      const std::int64_t y = st.prev.y_q16 + detail::times_q30(s.y_q16 - st.prev.y_q16, f);
+      const std::int64_t z = st.prev.z_q16 + detail::times_q30(s.z_q16 - st.prev.z_q16, f);
       out(detail::sync_emit(st, st.next_out, x, y, z, false));
       detail::sync_drop_old(st);
     }
