@@ -7,7 +7,7 @@ add_subdirectory(adc_wire)
 
 add_library(rlg_hal_replay STATIC replay/capture_format.cpp replay/replay_adc_source.cpp)
 target_include_directories(rlg_hal_replay PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/replay)
-target_link_libraries(rlg_hal_replay PUBLIC rlg_hal nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
+target_link_libraries(rlg_hal_replay PUBLIC rlg_hal nlohmann_json::nlohmann_json PRIVATE fmt::fmt rlg_json_fields)
 rlg_project_options(rlg_hal_replay)
 
 add_library(rlg_hal_sim INTERFACE)

@@ -1,17 +1,24 @@
 # Programs a person runs.
 
+# Outputs that appear whole or not at all (also the simulator's capture writer).
+add_library(rlg_output_file STATIC common/output_file.cpp)
+target_include_directories(rlg_output_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(rlg_output_file PRIVATE fmt::fmt)
+rlg_project_options(rlg_output_file)
+
 # Host-side analysis shared by the programs (records files, calibration).
 add_library(rlg_host STATIC common/records.cpp common/calibration.cpp common/allan.cpp common/allan_report.cpp
-            common/nnls.cpp common/output_file.cpp common/pipeline_setup.cpp)
+            common/nnls.cpp common/pipeline_setup.cpp common/interrupt.cpp)
 target_include_directories(rlg_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
-target_link_libraries(rlg_host PUBLIC Eigen3::Eigen rlg::firmware rlg_hal PRIVATE fmt::fmt nlohmann_json::nlohmann_json)
+target_link_libraries(rlg_host PUBLIC Eigen3::Eigen rlg::firmware rlg_hal rlg_output_file
+                      PRIVATE fmt::fmt nlohmann_json::nlohmann_json rlg_json_fields)
 rlg_project_options(rlg_host)
 
 # The Linux board daemon (returns by itself without libgpiod).
 add_subdirectory(rlg-gyrod)
 
 add_executable(rlg-sim rlg-sim/main.cpp)
-target_link_libraries(rlg-sim PRIVATE rlg::sim CLI11::CLI11 fmt::fmt)
+target_link_libraries(rlg-sim PRIVATE rlg::sim rlg_host CLI11::CLI11 fmt::fmt)
 rlg_project_options(rlg-sim)
 install(TARGETS rlg-sim RUNTIME DESTINATION bin)
 

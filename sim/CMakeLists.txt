@@ -16,10 +16,18 @@ set(RLG_SIM_SOURCES
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_paper.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_paper_noisy.cpp)
 
+# The JSON field reader (header only, include/rlg/sim/json_fields.hpp): also
+# for capture sidecars (hal/replay), calibration files and rlg-gyrod's
+# configuration, none of which needs the simulator.
+add_library(rlg_json_fields INTERFACE)
+target_include_directories(rlg_json_fields INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rlg_json_fields INTERFACE nlohmann_json::nlohmann_json fmt::fmt)
+
 function(rlg_sim_library name)
   add_library(${name} STATIC ${RLG_SIM_SOURCES})
   target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(${name} PUBLIC nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
+  # The capture writer's files go through host_tools' OutputFile (whole or not at all).
+  target_link_libraries(${name} PUBLIC nlohmann_json::nlohmann_json PRIVATE fmt::fmt rlg_output_file)
   rlg_project_options(${name})
 endfunction()
 

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -104,6 +105,29 @@ void OutputFile::discard() noexcept {
   if (!temp_.empty()) {
     ::unlink(temp_.c_str());
     temp_.clear();
+  }
+}
+
+std::uint64_t free_bytes(const std::filesystem::path& dir) {
+  std::filesystem::path p = dir.empty() ? std::filesystem::path(".") : dir;
+  std::error_code ec;
+  // The folder may not exist yet: ask the file system it will be made on.
+  while (!std::filesystem::exists(p, ec) && p.has_parent_path() && p.parent_path() != p) p = p.parent_path();
+  if (!std::filesystem::exists(p, ec)) p = ".";
+  struct statvfs st {};
+  if (::statvfs(p.c_str(), &st) != 0) {
+    const int e = errno;
+    throw OutputError(fmt::format("{}: cannot ask the file system for its free space: {}", p.string(), std::strerror(e)));
+  }
+  return static_cast<std::uint64_t>(st.f_bavail) * static_cast<std::uint64_t>(st.f_frsize);
+}
+
+void require_free_space(const std::filesystem::path& dir, std::uint64_t bytes, std::string_view what) {
+  const std::uint64_t free = free_bytes(dir);
+  if (bytes > free) {
+    throw OutputError(fmt::format("{}: not enough free disk space: {} needs {} bytes ({:.3g} GB), the file system has {} "
+                                  "bytes ({:.3g} GB) free", dir.string(), what, bytes, static_cast<double>(bytes) / 1e9,
+                                  free, static_cast<double>(free) / 1e9));
   }
 }
 

@@ -17,6 +17,7 @@
 // reason (errno text).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -48,6 +49,8 @@ class OutputFile {
 
   /// Append text. Throws OutputError when the write fails.
   void write(std::string_view text);
+  /// Append bytes (a binary capture). Throws OutputError when the write fails.
+  void write_bytes(const void* data, std::size_t size) { write(std::string_view(static_cast<const char*>(data), size)); }
   /// Push buffered text to the file (what is written so far survives a
   /// crash in the temporary file, not yet under the target's name).
   void flush();
@@ -72,5 +75,15 @@ class OutputFile {
   std::uint64_t bytes_ = 0;
   bool committed_ = false;
 };
+
+/// The bytes a user may still write on the file system that holds `dir`
+/// (statvfs: f_bavail x f_frsize); `dir` need not exist yet (its nearest
+/// existing parent is asked). Throws OutputError when it cannot be asked.
+std::uint64_t free_bytes(const std::filesystem::path& dir);
+
+/// Refuse, before anything is written, an output of `bytes` that does not
+/// fit: throws OutputError "<dir>: not enough free disk space: <what> needs N
+/// bytes (x GB), the file system has M bytes (y GB) free".
+void require_free_space(const std::filesystem::path& dir, std::uint64_t bytes, std::string_view what);
 
 }  // namespace rlg::host

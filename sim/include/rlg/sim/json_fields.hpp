@@ -1,5 +1,7 @@
 // Field-by-field reading of a JSON object with errors that name the field's
-// full path: scenario files (sim/) and rlg-gyrod's configuration share it.
+// full path: scenario files (sim/), rlg-gyrod's configuration, capture
+// sidecars (hal/replay) and calibration files (host_tools) share it, and
+// read_file() below, which names the file when it cannot be read or parsed.
 // Every read marks its key as known; finish() refuses the keys nobody asked
 // for. How an error is reported (its exception type, and for example the
 // command-line option a value came from) is the Fail policy's: a callable
@@ -8,7 +10,10 @@
 
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <initializer_list>
+#include <sstream>
 #include <optional>
 #include <set>
 #include <string>
@@ -33,6 +38,67 @@ inline const char* type_name(const nlohmann::json& v) {
     case t::object: return "object";
     default: return "value";
   }
+}
+
+/// " (14.5)" for a number that is not what was asked, so the message shows it.
+inline std::string shown_value(const nlohmann::json& v) {
+  return v.is_number() ? fmt::format(" ({})", v.dump()) : std::string();
+}
+
+/// nlohmann's exception text without its "[json.exception.parse_error.101] " tag.
+inline std::string library_text(const std::exception& e) {
+  std::string_view t = e.what();
+  if (t.rfind("[json.exception.", 0) == 0) {
+    const auto close = t.find("] ");
+    if (close != std::string_view::npos) t.remove_prefix(close + 2);
+  }
+  return std::string(t);
+}
+
+/// The whole of a text file into `out`; false with the reason in `why` for a
+/// file that is missing, a folder, or cannot be read.
+inline bool read_text_file(const std::filesystem::path& file, std::string& out, std::string& why) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(file, ec);
+  if (ec || !std::filesystem::exists(st)) {
+    why = "no such file";
+    return false;
+  }
+  if (std::filesystem::is_directory(st)) {
+    why = "is a folder, not a file";
+    return false;
+  }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    why = "permission denied or unreadable";
+    return false;
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) {
+    why = "read error";
+    return false;
+  }
+  out = ss.str();
+  return true;
+}
+
+/// The JSON document of `file`, read whole. A file that is missing, a folder,
+/// unreadable or not JSON is `fail(file, reason)` ("is a folder, not a JSON
+/// file", "not valid JSON: parse error at line 3, column 1: ..."), never the
+/// library's or the stream's own exception. `comments` allows // and /* */.
+template <typename Fail>
+nlohmann::json read_file(const std::filesystem::path& file, Fail fail, bool comments = false) {
+  std::string text, why;
+  if (!read_text_file(file, text, why)) {
+    fail(file.string(), why == "is a folder, not a file" ? "is a folder, not a JSON file" : "cannot open: " + why);
+  }
+  try {
+    return nlohmann::json::parse(text, nullptr, true, comments);
+  } catch (const nlohmann::json::exception& e) {
+    fail(file.string(), fmt::format("not valid JSON: {}", library_text(e)));
+  }
+  return {};  // not reached: fail does not return
 }
 
 template <typename Fail>
@@ -75,10 +141,13 @@ class FieldReader {
     if (!v) return;
     const std::string u = unit.empty() ? std::string() : fmt::format(" {}", unit);
     if (!v->is_number_integer() && !v->is_number_unsigned()) {
-      fail_(field(key), fmt::format("expected an integer in [{}, {}]{}, got {}", lo, hi, u, type_name(*v)));
+      fail_(field(key), fmt::format("expected an integer in [{}, {}]{}, got {}{}", lo, hi, u, type_name(*v), shown_value(*v)));
     }
-    const long long i =
-        v->is_number_unsigned() && v->get<unsigned long long>() > 0x7FFFFFFFFFFFFFFFULL ? hi + 1 : v->get<long long>();
+    if (v->is_number_unsigned() && v->get<unsigned long long>() > 0x7FFFFFFFFFFFFFFFULL) {
+      // Beyond int64: say the value itself, not what it would wrap to.
+      fail_(field(key), fmt::format("{}{} is out of range [{}, {}]", v->get<unsigned long long>(), u, lo, hi));
+    }
+    const long long i = v->get<long long>();
     if (i < lo || i > hi) fail_(field(key), fmt::format("{}{} is out of range [{}, {}]", i, u, lo, hi));
     out = static_cast<T>(i);
   }
@@ -87,10 +156,13 @@ class FieldReader {
     const json* v = get(key);
     if (!v) return;
     if (!v->is_number_unsigned() && !(v->is_number_integer() && v->get<long long>() >= 0)) {
-      fail_(field(key), fmt::format("expected a non-negative integer, got {}", type_name(*v)));
+      fail_(field(key), fmt::format("expected a non-negative integer, got {}{}", type_name(*v), shown_value(*v)));
     }
     out = v->get<std::uint64_t>();
   }
+
+  /// Fail naming this field: "<path>.<key>: what".
+  [[noreturn]] void fail_field(std::string_view key, const std::string& what) const { fail_(field(key), what); }
 
   void string(std::string_view key, std::string& out, bool allow_empty = true) {
     const json* v = get(key);
