@@ -1,11 +1,16 @@
 #include "calibration.hpp"
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <tuple>
+#include <utility>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
-#include <fstream>
 #include <nlohmann/json.hpp>
+
+#include "rlg/sim/json_fields.hpp"
 
 namespace rlg::host {
 
@@ -61,6 +66,16 @@ Calibration calibrate(const std::vector<Record>& records, const CalibrationOptio
   c.a_se = std::sqrt(cov_ab(0, 0));
   c.b_se = std::sqrt(cov_ab(1, 1));
   c.explained_fraction = 1.0 - resid.squaredNorm() / dx.squaredNorm();
+  // Records with absurd values (X = 1e308) overflow the sums: refuse rather
+  // than hand a NaN on to the calibration file.
+  for (const auto& [name, v] : {std::pair{"a", c.a}, std::pair{"b", c.b}, std::pair{"the standard error of a", c.a_se},
+                                std::pair{"the standard error of b", c.b_se}}) {
+    if (!std::isfinite(v)) {
+      throw CalibrationError(fmt::format("the regression gives {} = {}: the records' X, Y, Z overflow the covariance "
+                                         "sums (largest |X| {:.3g}, |Y| {:.3g}, |Z| {:.3g})", name, v,
+                                         X.cwiseAbs().maxCoeff(), Y.cwiseAbs().maxCoeff(), Z.cwiseAbs().maxCoeff()));
+    }
+  }
   constexpr double kPi = 3.14159265358979323846;
   c.lockin_beat_rad_per_s = (2 * kPi / 4) * opt.sample_rate_hz * std::hypot(c.a, c.b);
   c.offset_angle_deg = (std::atan2(c.a, c.b) - kPi / 4) * 180.0 / kPi;
@@ -73,29 +88,100 @@ Calibration calibrate(const std::vector<Record>& records, const CalibrationOptio
   return c;
 }
 
-CalibrationFileValues read_calibration_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CalibrationError(fmt::format("{}: cannot open the calibration file", path));
+namespace {
+
+/// Field errors as "<file>: <field>: <reason>".
+struct CalibrationFail {
+  std::string file;
+  [[noreturn]] void operator()(const std::string& where, const std::string& what) const {
+    throw CalibrationError(fmt::format("{}: {}: {}", file, where, what));
+  }
+};
+
+constexpr double kTwo40 = 1099511627776.0;
+
+/// A Q.40 coefficient: an integer within the firmware's limit, checked
+/// before it becomes an int64 (an unsigned 2^64 - 95564146 is refused, not
+/// wrapped to -95564146).
+std::int64_t q40_field(json_fields::FieldReader<CalibrationFail>& r, const char* key) {
+  const nlohmann::json* v = r.get(key);
+  if (v == nullptr) r.fail_field(key, "missing (an integer, round(a x 2^40); write the file with rlg-calib)");
+  if (!v->is_number_integer() && !v->is_number_unsigned()) {
+    r.fail_field(key, fmt::format("expected an integer (round(coefficient x 2^40)), got {}{}", json_fields::type_name(*v),
+                                  json_fields::shown_value(*v)));
+  }
+  const bool beyond = v->is_number_unsigned() ? v->get<std::uint64_t>() > static_cast<std::uint64_t>(kMaxCoefficientQ40)
+                                              : (v->get<std::int64_t>() > kMaxCoefficientQ40 ||
+                                                 v->get<std::int64_t>() < -kMaxCoefficientQ40);
+  if (beyond) {
+    r.fail_field(key, fmt::format("{} is beyond +-{} (+-{:g} counts per sample unit, the firmware's limit): not this "
+                                  "gyro's calibration?", v->dump(), kMaxCoefficientQ40, kMaxCoefficient));
+  }
+  return v->get<std::int64_t>();
+}
+
+}  // namespace
+
+std::int64_t coefficient_q40(double v, const char* what) {
+  if (!std::isfinite(v)) throw CalibrationError(fmt::format("{} = {} is not a finite number", what, v));
+  if (std::fabs(v) > kMaxCoefficient) {
+    throw CalibrationError(fmt::format("{} = {:.6e} counts per sample unit is beyond the firmware's +-{:g}: these records "
+                                       "are not of a gyro the firmware can compensate", what, v, kMaxCoefficient));
+  }
+  return static_cast<std::int64_t>(std::llround(v * kTwo40));
+}
+
+CalibrationFileValues parse_calibration(const std::string& text, const std::string& path,
+                                        std::optional<double> run_sample_rate_hz) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw CalibrationError(fmt::format("{}: not JSON ({})", path, e.what()));
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw CalibrationError(fmt::format("{}: not JSON ({})", path, json_fields::library_text(e)));
   }
+  if (!j.is_object()) {
+    throw CalibrationError(fmt::format("{}: expected a JSON object (rlg-calib's calibration file), got {}", path,
+                                       json_fields::type_name(j)));
+  }
+  json_fields::FieldReader<CalibrationFail> r(j, "", CalibrationFail{path}, "calibration file");
   CalibrationFileValues v;
-  for (const char* key : {"a_q40", "b_q40"}) {
-    if (!j.contains(key) || !j[key].is_number_integer()) {
-      throw CalibrationError(fmt::format("{}: no integer \"{}\" (write the file with rlg-calib)", path, key));
+  v.a_q40 = q40_field(r, "a_q40");
+  v.b_q40 = q40_field(r, "b_q40");
+  v.a = static_cast<double>(v.a_q40) / kTwo40;
+  v.b = static_cast<double>(v.b_q40) / kTwo40;
+  for (auto [key, q, out] : {std::tuple{"a", v.a_q40, &v.a}, std::tuple{"b", v.b_q40, &v.b}}) {
+    std::optional<double> d;
+    r.optional_number(key, d, -kMaxCoefficient, kMaxCoefficient, "counts per sample unit");
+    if (!d) continue;
+    const double want = std::round(*d * kTwo40);
+    if (std::fabs(want - static_cast<double>(q)) > 1.0) {
+      r.fail_field(fmt::format("{}_q40", key),
+                   fmt::format("{} disagrees with {} = {:.17g}: round({} x 2^40) = {:.0f} (both must say the same "
+                               "coefficient; was one of them edited?)", q, key, *d, key, want));
     }
-    const auto q = j[key].get<std::int64_t>();
-    constexpr std::int64_t kMax = 2'199'023'255LL;  // 2e-3 * 2^40, the firmware's limit
-    if (q > kMax || q < -kMax) {
-      throw CalibrationError(fmt::format("{}: {} = {} is beyond +-2e-3 counts per sample unit ({}): not this gyro's "
-                                         "calibration?", path, key, q, kMax));
+    *out = *d;
+  }
+  r.optional_number("sample_rate_hz", v.sample_rate_hz, 1e3, 1e8, "Hz");
+  if (run_sample_rate_hz) {
+    if (!v.sample_rate_hz) {
+      v.warning = fmt::format("{}: no sample_rate_hz: cannot check that it was made at this run's {} Hz (a and b are per "
+                              "sample; rlg-calib writes the rate)", path, *run_sample_rate_hz);
+    } else if (std::fabs(*v.sample_rate_hz - *run_sample_rate_hz) > 1e-9 * *run_sample_rate_hz) {
+      throw CalibrationError(fmt::format("{}: sample_rate_hz: made at {} Hz, this run samples at {} Hz (a and b are per "
+                                         "sample: calibrate on records of this rate)", path, *v.sample_rate_hz,
+                                         *run_sample_rate_hz));
     }
-    (std::string(key) == "a_q40" ? v.a_q40 : v.b_q40) = q;
   }
   return v;
+}
+
+CalibrationFileValues read_calibration_file(const std::string& path, std::optional<double> run_sample_rate_hz) {
+  std::string text, why;
+  if (!json_fields::read_text_file(path, text, why)) {
+    throw CalibrationError(fmt::format("{}: {}", path, why == "is a folder, not a file" ? "is a folder, not a calibration file"
+                                                                                       : "cannot open the calibration file: " + why));
+  }
+  return parse_calibration(text, path, run_sample_rate_hz);
 }
 
 }  // namespace rlg::host

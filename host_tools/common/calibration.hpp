@@ -47,12 +47,35 @@ struct CalibrationOptions {
 /// (too short, flagged records when not excluding, singular covariance).
 Calibration calibrate(const std::vector<Record>& records, const CalibrationOptions& opt);
 
+/// The firmware's limit on |a| and |b| (fw::validate: CompensationOutOfRange),
+/// in counts per sample unit and in Q.40.
+inline constexpr double kMaxCoefficient = 2e-3;
+inline constexpr std::int64_t kMaxCoefficientQ40 = 2'199'023'255LL;  // 2e-3 * 2^40
+
 /// a and b of a calibration file written by rlg-calib, in the firmware's
-/// fixed point (Q.40 counts per sample unit). Throws CalibrationError naming
-/// the file and what is missing or out of range (|a|, |b| <= 2e-3).
+/// fixed point (Q.40 counts per sample unit), with what the file says about
+/// itself. read_calibration_file throws CalibrationError naming the file and
+/// the field, and why: not JSON, a folder, a field of the wrong type (a
+/// string "95564146", null), a_q40 or b_q40 beyond the firmware's +-2e-3
+/// (an unsigned 2^64 - 95564146 included: never wrapped), a_q40 not
+/// round(a x 2^40) (+-1) when the file has a, or a sample rate other than
+/// the run's (a and b are per sample: a calibration made at 1 MHz is wrong
+/// by 2x at 2 MHz). A file without sample_rate_hz (written by hand: rlg-calib
+/// always writes it) is accepted with `warning` set, which the caller prints.
 struct CalibrationFileValues {
   std::int64_t a_q40 = 0, b_q40 = 0;
+  double a = 0, b = 0;                   ///< the file's a, b (or a_q40, b_q40 / 2^40 when it has none)
+  std::optional<double> sample_rate_hz;  ///< the rate of the records it was made from
+  std::string warning;                   ///< non-empty: the caller should print it
 };
-CalibrationFileValues read_calibration_file(const std::string& path);
+CalibrationFileValues read_calibration_file(const std::string& path, std::optional<double> run_sample_rate_hz = std::nullopt);
+/// The same from the file's text (`path` only names it in messages).
+CalibrationFileValues parse_calibration(const std::string& text, const std::string& path,
+                                        std::optional<double> run_sample_rate_hz = std::nullopt);
+
+/// round(v x 2^40) for |v| <= kMaxCoefficient; throws CalibrationError
+/// naming `what` for a value that is not finite or beyond the limit (checked
+/// before the narrowing: llround of 1e308 is undefined).
+std::int64_t coefficient_q40(double v, const char* what);
 
 }  // namespace rlg::host

@@ -1,7 +1,6 @@
 // rlg-calib: estimate the lock-in compensation coefficients a and b from
 // output records (paper eqs. 7-8) and write the calibration file.
 #include <cmath>
-#include <fstream>
 #include <optional>
 #include <string>
 
@@ -10,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "calibration.hpp"
+#include "output_file.hpp"
 #include "records.hpp"
 
 int main(int argc, char** argv) {
@@ -20,10 +20,11 @@ int main(int argc, char** argv) {
   bool refuse_flagged = false;
   app.add_option("records", records_file, "records CSV from rlg-run (or rlg-canlog)")->required();
   app.add_option("-o,--out", out, "calibration file to write")->capture_default_str();
-  app.add_option("--fs", fs, "ADC sample rate, Hz (default: from the records' header)");
-  app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor, arcsec per count (1/4 fringe), for the lock-in in deg/h");
+  app.add_option("--fs", fs, "ADC sample rate, Hz (default: from the records' header)")->check(CLI::Range(1e3, 1e8));
+  app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor, arcsec per count (1/4 fringe), for the lock-in in deg/h")
+      ->check(CLI::Range(1e-9, 1e9));
   app.add_option("--capture", sidecar, "capture sidecar: takes the scale factor from it");
-  app.add_option("--min-span", min_span, "shortest calibration accepted, s")->capture_default_str();
+  app.add_option("--min-span", min_span, "shortest calibration accepted, s")->capture_default_str()->check(CLI::Range(0.0, 1e9));
   app.add_flag("--refuse-flagged", refuse_flagged, "refuse records with status flags instead of leaving them out");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -35,14 +36,20 @@ int main(int argc, char** argv) {
                  rf.missing_records, rf.gaps, rf.restarts, rf.records.size());
     }
     rlg::host::CalibrationOptions opt;
+    if (fs > 0 && rf.sample_rate_hz && std::fabs(*rf.sample_rate_hz - fs) > 1e-9 * fs) {
+      fmt::print(stderr, "rlg-calib: --fs {} Hz, but {} says its records were made at {} Hz (a and b are per sample: "
+                 "give the rate of the records, or leave --fs out)\n", fs, records_file, *rf.sample_rate_hz);
+      return 2;
+    }
     opt.sample_rate_hz = fs > 0 ? fs : rf.sample_rate_hz.value_or(0.0);
     opt.min_span_s = min_span;
     opt.exclude_flagged = !refuse_flagged;
     if (arcsec_per_count > 0) opt.arcsec_per_count = arcsec_per_count;
     if (!sidecar.empty()) opt.arcsec_per_count = rlg::host::arcsec_per_count_from_capture(sidecar);
     const rlg::host::Calibration c = rlg::host::calibrate(rf.records, opt);
-    const auto a_q40 = static_cast<long long>(std::llround(c.a * 1099511627776.0));
-    const auto b_q40 = static_cast<long long>(std::llround(c.b * 1099511627776.0));
+    // Range-checked before the narrowing (a non-finite or out-of-range a is refused, nothing written).
+    const std::int64_t a_q40 = rlg::host::coefficient_q40(c.a, "a");
+    const std::int64_t b_q40 = rlg::host::coefficient_q40(c.b, "b");
     nlohmann::json j = {
         {"a", c.a}, {"b", c.b}, {"a_se", c.a_se}, {"b_se", c.b_se},
         {"a_q40", a_q40}, {"b_q40", b_q40},
@@ -53,7 +60,9 @@ int main(int argc, char** argv) {
         {"records_used", c.records_used}, {"records_excluded", c.records_excluded},
         {"span_s", c.span_s}, {"sample_rate_hz", opt.sample_rate_hz}, {"records_file", records_file}};
     if (c.lockin_deg_per_h) j["lockin_deg_per_h"] = *c.lockin_deg_per_h;
-    std::ofstream(out) << j.dump(2) << "\n";
+    rlg::host::OutputFile file(out);  // whole or not at all; every write checked
+    file.write(j.dump(2) + "\n");
+    file.commit();
     fmt::print("rlg-calib: {} records over {:.0f} s ({} flagged left out)\n", c.records_used, c.span_s, c.records_excluded);
     fmt::print("  a = {:.6e} +- {:.1e}, b = {:.6e} +- {:.1e} counts per sample unit\n", c.a, c.a_se, c.b, c.b_se);
     fmt::print("  lock-in {} ({:.3f} rad/s of beat), offset angle {:.3f} deg; a Y + b Z explains {:.2f} % of var(X)\n",
@@ -66,6 +75,9 @@ int main(int argc, char** argv) {
   } catch (const rlg::host::CalibrationError& e) {
     fmt::print(stderr, "rlg-calib: cannot calibrate: {}\n", e.what());
     return 2;
+  } catch (const rlg::host::OutputError& e) {
+    fmt::print(stderr, "rlg-calib: {}\n", e.what());
+    return 1;
   } catch (const std::exception& e) {
     fmt::print(stderr, "rlg-calib: {}\n", e.what());
     return 1;

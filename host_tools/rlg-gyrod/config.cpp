@@ -205,7 +205,8 @@ fw::PipelineConfig pipeline_config(const GyrodConfig& c) {
   s.estimate_slices = c.estimate_slices;
   if (!c.calibration.empty()) {
     try {
-      s.compensation = host::read_calibration_file(c.calibration);
+      // Its a_q40, b_q40 range-checked (never wrapped), and made at this sample rate.
+      s.compensation = host::read_calibration_file(c.calibration, c.sample_rate_hz);
     } catch (const host::CalibrationError& e) {
       throw ConfigError(fmt::format("pipeline.calibration: {}", e.what()));
     }
