@@ -2,7 +2,9 @@
 
 #include "rlg/fw/can_protocol.hpp"
 #include "rlg/fw/status.hpp"
+#include "rlg/sim/json_fields.hpp"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -22,12 +24,37 @@ double parse_number(const std::string& s, const std::string& where, const char* 
   if (s.empty()) throw RecordsError(fmt::format("{}: field {} is empty", where, field));
   char* end = nullptr;
   errno = 0;
-  const double v = s.rfind("0x", 0) == 0 ? static_cast<double>(std::strtoull(s.c_str(), &end, 16)) : std::strtod(s.c_str(), &end);
-  if (end == s.c_str() || *end != '\0' || errno == ERANGE) {
+  const double v = std::strtod(s.c_str(), &end);
+  if (end == s.c_str() || *end != '\0' || errno == ERANGE || std::isspace(static_cast<unsigned char>(s[0]))) {
     throw RecordsError(fmt::format("{}: field {} is not a number: \"{}\"", where, field, s));
   }
   if (!std::isfinite(v)) throw RecordsError(fmt::format("{}: field {} is not finite: \"{}\"", where, field, s));
   return v;
+}
+
+/// A whole number in [0, 2^32 - 1] written in decimal digits (sequence,
+/// crossings) or, with `hex`, as 0x and hex digits (status): never a value
+/// narrowed to 32 bits unchecked (1e20, 30.5, -1 and 0x1FFFFFFFF are refused).
+std::uint32_t parse_count(const std::string& s, const std::string& where, const char* field, bool hex) {
+  const bool is_hex = hex && s.size() > 2 && s[0] == '0' && (s[1] == 'x' || s[1] == 'X');
+  const std::size_t start = is_hex ? 2 : 0;
+  const int base = is_hex ? 16 : 10;
+  if (s.empty()) throw RecordsError(fmt::format("{}: field {} is empty", where, field));
+  bool digits = s.size() > start;
+  for (std::size_t i = start; i < s.size(); ++i) {
+    const char c = s[i];
+    digits = digits && (is_hex ? std::isxdigit(static_cast<unsigned char>(c)) != 0 : (c >= '0' && c <= '9'));
+  }
+  if (!digits) {
+    throw RecordsError(fmt::format("{}: field {} is not a whole number{}: \"{}\"", where, field,
+                                   hex ? " (0x... or decimal digits)" : " (decimal digits)", s));
+  }
+  if (s.size() - start > 12) {
+    throw RecordsError(fmt::format("{}: field {} = {} is beyond 32 bits", where, field, s));
+  }
+  const unsigned long long v = std::strtoull(s.c_str() + start, nullptr, base);
+  if (v > 0xFFFFFFFFULL) throw RecordsError(fmt::format("{}: field {} = {} is beyond 32 bits", where, field, s));
+  return static_cast<std::uint32_t>(v);
 }
 
 constexpr const char* kMagic = "rlg-lockin records";
@@ -154,29 +181,56 @@ std::string record_line(const Record& r) {
                      r.z_samples, r.g_counts, r.status, r.crossings);
 }
 
-double arcsec_per_count_from_capture(const std::filesystem::path& sidecar) {
-  std::ifstream in(sidecar);
-  if (!in) throw RecordsError(fmt::format("{}: cannot open the capture sidecar", sidecar.string()));
-  try {
-    const auto j = nlohmann::json::parse(in);
-    return j.at("derived").at("fringe_arcsec").get<double>() / 4.0;
-  } catch (const nlohmann::json::exception&) {
-    throw RecordsError(fmt::format("{}: no derived.fringe_arcsec (scale factor) in the sidecar", sidecar.string()));
+namespace {
+struct SidecarFail {
+  [[noreturn]] void operator()(const std::string& where, const std::string& what) const {
+    throw RecordsError(fmt::format("{}: {}", where, what));
   }
+};
+}  // namespace
+
+double arcsec_per_count_from_capture(const std::filesystem::path& sidecar) {
+  const nlohmann::json j = json_fields::read_file(sidecar, SidecarFail{});
+  const std::string file = sidecar.string();
+  const auto* derived = j.is_object() && j.contains("derived") ? &j.at("derived") : nullptr;
+  if (derived == nullptr || !derived->is_object() || !derived->contains("fringe_arcsec")) {
+    throw RecordsError(fmt::format("{}: no derived.fringe_arcsec (scale factor) in the sidecar: give --arcsec-per-count",
+                                   file));
+  }
+  const auto& v = derived->at("fringe_arcsec");
+  if (!v.is_number()) {
+    throw RecordsError(fmt::format("{}: derived.fringe_arcsec: expected a number (arcsec per fringe), got {}", file,
+                                   json_fields::type_name(v)));
+  }
+  const double f = v.get<double>();
+  if (!(f > 0 && f < 1e6)) {
+    throw RecordsError(fmt::format("{}: derived.fringe_arcsec: {} is out of range (0, 1e6) arcsec", file, v.dump()));
+  }
+  return f / 4.0;
 }
 
 RecordsFile read_records(const std::filesystem::path& file, Gaps gaps) {
-  std::ifstream in(file);
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) throw RecordsError(fmt::format("{}: is a folder, not a records file", file.string()));
+  std::ifstream in(file, std::ios::binary);
   if (!in) throw RecordsError(fmt::format("{}: cannot open", file.string()));
+  return read_records(in, file.string(), gaps);
+}
+
+RecordsFile read_records(std::istream& in, const std::string& name, Gaps gaps) {
   RecordsFile out;
   std::string line;
   int lineno = 0;
   bool header = false;
-  const char* names[] = {"sequence", "t_end_s", "x_counts", "y_samples", "z_samples", "g_counts", "status", "crossings"};
+  bool after_restart = false;
   while (std::getline(in, line)) {
     ++lineno;
+    // getline stopped at the end of the input rather than at a newline: the
+    // line is the file's last and was cut short (a record cut inside its
+    // last field, 718 -> 7, still parses; only the missing newline tells).
+    const bool ended = in.eof();
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    const std::string where = fmt::format("{}:{}", file.string(), lineno);
+    const std::string where = fmt::format("{}:{}", name, lineno);
     if (line.empty()) continue;
     if (line[0] == '#') {
       std::string key, value;
@@ -190,6 +244,10 @@ RecordsFile read_records(const std::filesystem::path& file, Gaps gaps) {
       header = true;
       continue;
     }
+    if (ended) {
+      throw RecordsError(fmt::format("{}: the last record has no newline: the file was cut short (its last field may be "
+                                     "incomplete: \"{}\")", where, line.size() > 80 ? line.substr(line.size() - 80) : line));
+    }
     std::vector<std::string> cells;
     std::stringstream ss(line);
     std::string cell;
@@ -198,10 +256,16 @@ RecordsFile read_records(const std::filesystem::path& file, Gaps gaps) {
     if (cells.size() != 8) {
       throw RecordsError(fmt::format("{}: expected 8 fields, found {} (truncated line?)", where, cells.size()));
     }
-    double v[8];
-    for (int i = 0; i < 8; ++i) v[i] = parse_number(cells[static_cast<std::size_t>(i)], where, names[i]);
-    Record r{static_cast<std::uint32_t>(v[0]), v[1], v[2], v[3], v[4], v[5], static_cast<std::uint32_t>(v[6]),
-             static_cast<std::uint32_t>(v[7])};
+    Record r{};
+    r.sequence = parse_count(cells[0], where, "sequence", false);
+    r.t_end_s = parse_number(cells[1], where, "t_end_s");
+    r.x_counts = parse_number(cells[2], where, "x_counts");
+    r.y_samples = parse_number(cells[3], where, "y_samples");
+    r.z_samples = parse_number(cells[4], where, "z_samples");
+    r.g_counts = parse_number(cells[5], where, "g_counts");
+    r.status = parse_count(cells[6], where, "status", true);
+    r.crossings = parse_count(cells[7], where, "crossings", false);
+    after_restart = false;
     if (!out.records.empty() && r.sequence != out.records.back().sequence + 1) {
       const std::uint32_t last = out.records.back().sequence;
       if (gaps == Gaps::Allow && r.sequence > last) {
@@ -209,6 +273,7 @@ RecordsFile read_records(const std::filesystem::path& file, Gaps gaps) {
         ++out.gaps;
       } else if (gaps == Gaps::Allow && r.sequence == 0) {
         ++out.restarts;
+        after_restart = true;  // the gyro was reset: its stream time starts again too
       } else {
         throw RecordsError(fmt::format("{}: sequence {} does not follow {} ({})", where, r.sequence, last,
                                        gaps == Gaps::Allow ? "out of order"
@@ -216,9 +281,14 @@ RecordsFile read_records(const std::filesystem::path& file, Gaps gaps) {
                                                              "an unbroken series: use the longest gap-free part"));
       }
     }
+    if (!out.records.empty() && !after_restart && !(r.t_end_s > out.records.back().t_end_s)) {
+      throw RecordsError(fmt::format("{}: t_end_s {} does not increase (the previous record ends at {})", where,
+                                     cells[1], out.records.back().t_end_s));
+    }
     out.records.push_back(r);
   }
-  if (!header) throw RecordsError(fmt::format("{}: no header line \"{}\" (empty or not a records file)", file.string(), kHeader));
+  if (in.bad()) throw RecordsError(fmt::format("{}: read error after line {}", name, lineno));
+  if (!header) throw RecordsError(fmt::format("{}: no header line \"{}\" (empty or not a records file)", name, kHeader));
   out.sample_rate_hz = out.meta.sample_rate_hz;
   out.output_rate_hz = out.meta.output_rate_hz;
   return out;

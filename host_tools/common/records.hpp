@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <istream>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -109,10 +110,17 @@ class RecordsWriter {
 /// can_saturated bit (firmware/can-protocol.md).
 std::string status_names(std::uint32_t status);
 
-/// Read a records CSV. Refuses a wrong header, a short or long line, a
-/// field that is not a finite number, and (Gaps::Refuse) a sequence that is
-/// not increasing by one, or (Gaps::Allow) one that goes backwards other
-/// than to 0, each with "file:line: reason".
+/// Read a records CSV. Refuses, each with "file:line: reason": a wrong
+/// header; a short or long line; a record line without its newline (the file
+/// was cut short: a last field cut from 718 to 7 still parses, so a missing
+/// newline is refused whatever the line holds); a field that is not a finite
+/// number; a sequence, status or crossings that is not a whole number in
+/// [0, 2^32 - 1] (1e20, 30.5, -1); (Gaps::Refuse) a sequence that does not
+/// go up by one, or (Gaps::Allow) one that goes backwards other than to 0
+/// (a reset of the gyro); a t_end_s that does not increase (except right
+/// after such a restart).
 RecordsFile read_records(const std::filesystem::path& file, Gaps gaps = Gaps::Refuse);
+/// The same from a stream; `name` names it in the messages.
+RecordsFile read_records(std::istream& in, const std::string& name, Gaps gaps = Gaps::Refuse);
 
 }  // namespace rlg::host
