@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -36,6 +37,16 @@ struct CaptureInfo {
 /// file holds exactly the declared number of sample pairs. Throws
 /// CaptureError naming the file, the field, and expected versus actual size.
 CaptureInfo read_capture_info(const std::filesystem::path& sidecar_path);
+
+/// The sidecar's fields from its text, every one type- and range-checked
+/// (sample_pairs a whole number in [0, 2^61], bits in [2, 16], ...); throws
+/// CaptureError "<file>: sidecar field \"<field>\": <reason>". The data
+/// file is not looked at (check_capture_size does that).
+CaptureInfo parse_capture_sidecar(std::string_view text, const std::filesystem::path& sidecar_path);
+
+/// The data file holds exactly the declared sample pairs; else CaptureError
+/// with expected and actual sizes and whether it is truncated.
+void check_capture_size(const CaptureInfo& info, const std::filesystem::path& sidecar_path);
 
 /// Describe a raw capture by hand (no sidecar): the file must hold a whole
 /// number of sample pairs; fs and bits must be in range.
