@@ -3,12 +3,14 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+
+#include "interrupt.hpp"
+#include "output_file.hpp"
 
 #include "rlg/sim/capture.hpp"
 #include "rlg/sim/scenario.hpp"
@@ -75,7 +77,8 @@ int main(int argc, char** argv) {
   app.add_option("-s,--scenario", scenario_name, "built-in scenario name (paper, paper-noisy) or a JSON file")
       ->capture_default_str();
   app.add_option("--set", overrides, "override a scenario field, e.g. --set adc.bits=12 (repeatable)");
-  app.add_option("-d,--duration", duration_s, "simulated duration in s (default: the scenario's duration_s)");
+  app.add_option("-d,--duration", duration_s, "simulated duration in s (default: the scenario's duration_s)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "random seed (default: the scenario's)")->each([&](const std::string&) { seed_given = true; });
   app.add_option("-o,--out", out_dir, "output folder for capture.bin, capture.json, truth_*.csv, report.json")
       ->capture_default_str();
@@ -133,7 +136,11 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     auto last = t0;
     const bool show_progress = !quiet && sc.duration_s > 2.0;
-    for (std::int64_t done = 0; done < total;) {
+    // SIGINT / SIGTERM: stop at a block boundary; the capture then holds the
+    // pairs written, its sidecar says so, the truth files run up to there.
+    rlg::host::install_interrupt_handlers();
+    std::int64_t done = 0;
+    for (; done < total && !rlg::host::interrupted();) {
       const std::int64_t n = std::min(kBlock, total - done);
       std::span<std::int16_t> block(buf.data(), static_cast<std::size_t>(2 * n));
       sim.generate(block);
@@ -154,19 +161,33 @@ int main(int argc, char** argv) {
     if (show_progress) fmt::print(stderr, "\n");
 
     const ValidationReport report = validator.report();
+    const bool stopped = done < total;
+    const double simulated_s = static_cast<double>(done) / sc.sample_rate_hz;
     nlohmann::json run = {{"wall_s", wall},
-                          {"real_time_factor", wall > 0 ? sc.duration_s / wall : 0.0},
+                          {"real_time_factor", wall > 0 ? simulated_s / wall : 0.0},
                           {"clipped_codes", sim.stats().clipped_samples}};
+    if (stopped) {
+      run["interrupted"] = {{"signal", rlg::host::interrupt_name()}, {"sample_pairs_written", done},
+                            {"sample_pairs_planned", total}, {"simulated_s", simulated_s}};
+    }
     if (writer) {
       writer->finish(run);
       nlohmann::json rep = report.to_json();
       rep["run"] = run;
-      std::ofstream(std::filesystem::path(out_dir) / "report.json") << rep.dump(2) << "\n";
+      rlg::host::OutputFile rf(std::filesystem::path(out_dir) / "report.json");
+      rf.write(rep.dump(2) + "\n");
+      rf.commit();
     }
     print_report(sim, report);
     fmt::print("  speed: {:.1f} s simulated in {:.1f} s wall ({:.1f}x real time); {} clipped ADC codes\n",
-               sc.duration_s, wall, sc.duration_s / wall, sim.stats().clipped_samples);
+               simulated_s, wall, simulated_s / wall, sim.stats().clipped_samples);
     if (writer) fmt::print("  wrote {}/capture.bin, capture.json, truth_crossings.csv, truth_periods.csv, report.json\n", out_dir);
+    if (stopped) {
+      fmt::print(stderr, "rlg-sim: interrupted by {} after {} of {} sample pairs ({:.3f} of {:.1f} s){}\n",
+                 rlg::host::interrupt_name(), done, total, simulated_s, sc.duration_s,
+                 writer ? ": the capture and its sidecar hold the pairs written, the truth files run up to there" : "");
+      return rlg::host::kInterruptedExit;
+    }
   } catch (const std::exception& e) {
     fmt::print(stderr, "rlg-sim: {}\n", e.what());
     return 1;

@@ -1,9 +1,12 @@
 #include "rlg/sim/capture.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 
 #include <fmt/format.h>
+
+#include "output_file.hpp"
 
 #include "rlg/sim/units.hpp"
 
@@ -39,51 +42,86 @@ nlohmann::json make_sidecar(const Simulator& sim, std::int64_t pairs, const std:
   };
 }
 
+std::uint64_t capture_bytes_needed(const Simulator& sim, bool with_samples) {
+  const auto& sc = sim.scenario();
+  const auto pairs = static_cast<std::uint64_t>(std::max<std::int64_t>(sim.total_samples(), 0));
+  // Truth rows: at most ~200 characters per crossing (2 f_d T of them, plus
+  // noise-injection slack), ~120 per period; the sidecar and report ~64 kB.
+  const double crossings = 2.2 * sc.dither_frequency_hz * sc.duration_s + 16;
+  const double periods = sc.duration_s / sc.truth_period_s + 2;
+  const double text = 200.0 * crossings + 120.0 * periods + 65536.0;
+  return (with_samples ? 4 * pairs : 0) + static_cast<std::uint64_t>(text);
+}
+
 CaptureWriter::CaptureWriter(const std::filesystem::path& dir, const Simulator& sim) : dir_(dir), sim_(sim) {
+  try {
+    host::require_free_space(dir_, capture_bytes_needed(sim), "the capture (capture.bin and the truth files)");
+  } catch (const host::OutputError& e) {
+    throw CaptureWriteError(e.what());
+  }
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   if (ec) throw CaptureWriteError(fmt::format("{}: cannot create the output folder: {}", dir_.string(), ec.message()));
-  bin_.open(dir_ / "capture.bin", std::ios::binary | std::ios::trunc);
-  crossings_.open(dir_ / "truth_crossings.csv", std::ios::trunc);
-  periods_.open(dir_ / "truth_periods.csv", std::ios::trunc);
-  if (!bin_ || !crossings_ || !periods_) {
-    throw CaptureWriteError(fmt::format("{}: cannot open the output files for writing", dir_.string()));
+  try {
+    bin_ = std::make_unique<host::OutputFile>(dir_ / "capture.bin");
+    crossings_ = std::make_unique<host::OutputFile>(dir_ / "truth_crossings.csv");
+    periods_ = std::make_unique<host::OutputFile>(dir_ / "truth_periods.csv");
+    crossings_->write("index,time_s,direction,psi_lock_rad,psi_dd_rad_per_s2,psi_h1_rad,psi_h2_rad,lockin_rad_per_s,"
+                      "error_rad\n");
+    periods_->write("index,t_end_s,raw_fringes,dither_free_fringes,input_fringes,dither_angle_end_arcsec\n");
+  } catch (const host::OutputError& e) {
+    throw CaptureWriteError(e.what());
   }
-  crossings_ << "index,time_s,direction,psi_lock_rad,psi_dd_rad_per_s2,psi_h1_rad,psi_h2_rad,lockin_rad_per_s,"
-                "error_rad\n";
-  periods_ << "index,t_end_s,raw_fringes,dither_free_fringes,input_fringes,dither_angle_end_arcsec\n";
 }
+
+CaptureWriter::~CaptureWriter() = default;  // files not finished are removed by OutputFile
 
 void CaptureWriter::write_samples(std::span<const std::int16_t> interleaved) {
   static_assert(std::endian::native == std::endian::little, "capture writer assumes a little-endian host");
-  bin_.write(reinterpret_cast<const char*>(interleaved.data()),
-             static_cast<std::streamsize>(interleaved.size() * sizeof(std::int16_t)));
-  if (!bin_) throw CaptureWriteError(fmt::format("{}: write failed (disk full?)", (dir_ / "capture.bin").string()));
+  try {
+    bin_->write_bytes(interleaved.data(), interleaved.size() * sizeof(std::int16_t));
+  } catch (const host::OutputError& e) {
+    throw CaptureWriteError(e.what());
+  }
   pairs_ += static_cast<std::int64_t>(interleaved.size() / 2);
 }
 
 void CaptureWriter::on_crossing(const CrossingTruth& c) {
-  crossings_ << fmt::format("{},{:.12f},{},{:.12f},{:.9e},{:.12f},{:.12f},{:.9f},{:.12e}\n", c.index, c.time_s,
-                            c.direction, c.psi_lock_rad, c.psi_dd_rad_per_s2, c.psi_h1_rad, c.psi_h2_rad,
-                            c.lockin_rad_per_s, c.error_rad);
+  try {
+    crossings_->write(fmt::format("{},{:.12f},{},{:.12f},{:.9e},{:.12f},{:.12f},{:.9f},{:.12e}\n", c.index, c.time_s,
+                                  c.direction, c.psi_lock_rad, c.psi_dd_rad_per_s2, c.psi_h1_rad, c.psi_h2_rad,
+                                  c.lockin_rad_per_s, c.error_rad));
+  } catch (const host::OutputError& e) {
+    throw CaptureWriteError(e.what());
+  }
 }
 
 void CaptureWriter::on_period(const PeriodTruth& p) {
-  periods_ << fmt::format("{},{:.9f},{:.12f},{:.12f},{:.12f},{:.9f}\n", p.index, p.t_end_s, p.raw_fringes,
-                          p.dither_free_fringes, p.input_fringes, p.dither_angle_end_arcsec);
+  try {
+    periods_->write(fmt::format("{},{:.9f},{:.12f},{:.12f},{:.12f},{:.9f}\n", p.index, p.t_end_s, p.raw_fringes,
+                                p.dither_free_fringes, p.input_fringes, p.dither_angle_end_arcsec));
+  } catch (const host::OutputError& e) {
+    throw CaptureWriteError(e.what());
+  }
 }
 
 void CaptureWriter::finish(const nlohmann::json& extra) {
-  bin_.flush();
-  crossings_.flush();
-  periods_.flush();
-  if (!bin_ || !crossings_ || !periods_) throw CaptureWriteError(fmt::format("{}: write failed", dir_.string()));
   nlohmann::json side = make_sidecar(sim_, pairs_, "capture.bin");
   side["truth_files"] = {{"crossings", "truth_crossings.csv"}, {"periods", "truth_periods.csv"}};
   if (!extra.is_null()) side["run"] = extra;
-  std::ofstream js(dir_ / "capture.json", std::ios::trunc);
-  js << side.dump(2) << "\n";
-  if (!js) throw CaptureWriteError(fmt::format("{}: cannot write the sidecar", (dir_ / "capture.json").string()));
+  try {
+    host::OutputFile js(dir_ / "capture.json");
+    js.write(side.dump(2) + "\n");
+    js.flush();  // a full disk shows here, before anything is renamed
+    std::error_code ec;
+    std::filesystem::remove(dir_ / "capture.json", ec);  // no old sidecar beside the new data, whatever happens next
+    bin_->commit();
+    crossings_->commit();
+    periods_->commit();
+    js.commit();
+  } catch (const host::OutputError& e) {
+    throw CaptureWriteError(e.what());
+  }
 }
 
 }  // namespace rlg::sim

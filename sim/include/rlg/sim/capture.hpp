@@ -6,13 +6,17 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "rlg/sim/simulator.hpp"
+
+namespace rlg::host {
+class OutputFile;
+}  // namespace rlg::host
 
 namespace rlg::sim {
 
@@ -21,24 +25,42 @@ class CaptureWriteError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Writes capture.bin + capture.json and the truth CSVs into a folder.
+/// Writes capture.bin + capture.json and the truth CSVs into a folder, each
+/// whole or not at all (host_tools' OutputFile: a temporary file beside the
+/// target, every write checked, renamed by finish()). A writer destroyed
+/// without finish() (an error, a refusal) leaves the folder as it was.
 class CaptureWriter final : public TruthSink {
  public:
+  /// Refuses (CaptureWriteError, before anything is created) a capture that
+  /// does not fit on the folder's file system: capture_bytes_needed(sim)
+  /// against its free space, with both numbers in the message.
   CaptureWriter(const std::filesystem::path& dir, const Simulator& sim);
+  ~CaptureWriter() override;
+  CaptureWriter(const CaptureWriter&) = delete;
+  CaptureWriter& operator=(const CaptureWriter&) = delete;
   void write_samples(std::span<const std::int16_t> interleaved);
   void on_crossing(const CrossingTruth& c) override;
   void on_period(const PeriodTruth& p) override;
-  /// Flush and write the sidecar (with the final sample count).
+  /// Write the sidecar with the pairs written so far as its sample_pairs (a
+  /// run stopped early is a whole, shorter capture) and put every file in
+  /// place: capture.bin and the truth files first, the sidecar last (an old
+  /// capture.json is removed first, so a failure leaves no sidecar that
+  /// describes other data). `extra` goes into the sidecar as "run".
   void finish(const nlohmann::json& extra = {});
+  std::int64_t pairs_written() const { return pairs_; }
 
  private:
   std::filesystem::path dir_;
   const Simulator& sim_;
-  std::ofstream bin_;
-  std::ofstream crossings_;
-  std::ofstream periods_;
+  std::unique_ptr<host::OutputFile> bin_;
+  std::unique_ptr<host::OutputFile> crossings_;
+  std::unique_ptr<host::OutputFile> periods_;
   std::int64_t pairs_ = 0;
 };
+
+/// The bytes a whole capture of `sim` takes on disk: the samples (4 per
+/// pair), and a generous bound on the truth files, the sidecar and the report.
+std::uint64_t capture_bytes_needed(const Simulator& sim, bool with_samples = true);
 
 /// The sidecar document for a simulator's capture of `pairs` sample pairs.
 nlohmann::json make_sidecar(const Simulator& sim, std::int64_t pairs, const std::string& data_file);
