@@ -2,9 +2,17 @@
 // a capture) -> firmware, host-in-the-loop -> records -> calibration (eqs.
 // 7-8) -> compensation (eq. 6) -> Allan analysis, and the table the paper
 // reports, with its values beside ours; report.json next to the records.
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <cmath>
+#include <cstring>
+#include <thread>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -22,6 +30,7 @@
 #include "calibration.hpp"
 #include "capture_format.hpp"
 #include "fw_record.hpp"
+#include "interrupt.hpp"
 #include "output_file.hpp"
 #include "pipeline_setup.hpp"
 #include "records.hpp"
@@ -63,7 +72,7 @@ void run_firmware(Source& src, const rlg::fw::PipelineConfig& cfg, Collected& ou
       fmt::print(stderr, "\rrlg-paper: {} {:5.1f} %, {:.0f} s of gyro time, {:.1f}x real time ", what,
                  100.0 * static_cast<double>(done) / static_cast<double>(src.total_pairs()), secs, secs / wall);
     }
-    return true;
+    return !rlg::host::interrupted();  // SIGINT / SIGTERM: stop at this block boundary
   });
   fmt::print(stderr, "\n");
   if (end.status != rlg::fw::Status::Ok) {
@@ -92,6 +101,36 @@ ArwReadings arw_of(const std::vector<double>& rate_deg_h, double tau0, std::vect
   return r;
 }
 
+extern "C" char** environ;
+
+/// Run the plot script (not std::system, which ignores SIGINT while it
+/// waits): its exit status, or -1 when it could not be started. On SIGINT /
+/// SIGTERM it is sent SIGINT (the script then removes its unfinished file)
+/// and waited for; `interrupted` says so.
+int run_plots(const std::string& python, const std::string& script, const std::string& dir, bool& interrupted) {
+  std::vector<std::string> args = {python, script, dir};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  bool signalled = false;
+  for (;;) {
+    int status = 0;
+    const pid_t w = ::waitpid(pid, &status, WNOHANG);
+    if (w == pid) {
+      interrupted = signalled;
+      return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+    }
+    if (w < 0 && errno != EINTR) return -1;
+    if (rlg::host::interrupted() && !signalled) {
+      ::kill(pid, SIGINT);
+      signalled = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -110,6 +149,7 @@ int main(int argc, char** argv) {
   std::string python = RLG_PYTHON;
   app.add_option("--python", python, "Python with the pinned plotting packages")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  rlg::host::install_interrupt_handlers();
   try {
     std::filesystem::create_directories(out_dir);
     rlg::fw::PipelineConfig cfg;
@@ -148,17 +188,37 @@ int main(int argc, char** argv) {
       rlg::hal::ReplayAdcSource src(info);
       run_firmware(src, cfg, col, "replaying the capture through the firmware");
     }
-    // Records, calibration, compensation.
-    {
-      meta.sample_rate_hz = col.fs;
-      meta.dither_frequency_hz = dither_hz;
-      meta.output_rate_hz = 1.0;
-      meta.sync = "turnaround";
-      meta.interpolation = true;
-      meta.calibration = "none";
-      rlg::host::RecordsWriter rec(std::filesystem::path(out_dir) / "records.csv", meta);
+    meta.sample_rate_hz = col.fs;
+    meta.dither_frequency_hz = dither_hz;
+    meta.output_rate_hz = 1.0;
+    meta.sync = "turnaround";
+    meta.interpolation = true;
+    meta.calibration = "none";
+    const std::filesystem::path dir(out_dir);
+    auto write_records = [&] {
+      rlg::host::RecordsWriter rec(dir / "records.csv", meta);
       for (const auto& r : col.records) rec.add(r);
       rec.commit();
+    };
+    if (rlg::host::interrupted()) {
+      // Keep what is whole: every record made, and a report that says the
+      // run was cut short (no analysis of a shortened experiment); figures
+      // of an earlier run in the folder would describe other records: gone.
+      write_records();
+      const double secs = col.records.empty() ? 0.0 : col.records.back().t_end_s;
+      const nlohmann::json rep = {{"interrupted", {{"signal", rlg::host::interrupt_name()}, {"records", col.records.size()},
+                                                   {"gyro_time_s", secs}}},
+                                  {"records", col.records.size()}};
+      rlg::host::OutputFile report(dir / "report.json");
+      report.write(rep.dump(2) + "\n");
+      report.commit();
+      for (const char* f : {"fig2_x_before.png", "fig3_y_z.png", "fig4_g_after.png", "fig5_allan.png"}) {
+        std::error_code ec;
+        std::filesystem::remove(dir / f, ec);
+      }
+      fmt::print(stderr, "rlg-paper: interrupted by {} after {:.1f} s of gyro time: wrote {}/records.csv ({} records) and "
+                 "report.json (interrupted; no analysis)\n", rlg::host::interrupt_name(), secs, out_dir, col.records.size());
+      return rlg::host::kInterruptedExit;
     }
     rlg::host::CalibrationOptions opt;
     opt.sample_rate_hz = col.fs;
@@ -220,16 +280,29 @@ int main(int argc, char** argv) {
                       {"g_hi", i < ag.size() ? ag[i].hi : 0.0}});
     }
     rep["adev_deg_h"] = adev;
+    // The outputs, now that nothing can be refused any more (a refusal above
+    // leaves an existing folder as it was).
+    write_records();
     {
-      rlg::host::OutputFile report(std::filesystem::path(out_dir) / "report.json");
+      rlg::host::OutputFile report(dir / "report.json");
       report.write(rep.dump(2) + "\n");
       report.commit();
     }
     fmt::print("rlg-paper: wrote {}/records.csv and report.json\n", out_dir);
     // Plots (Figs. 2-5) with the project's Python environment, when it is there.
     if (!python.empty() && std::filesystem::exists(python)) {
-      const std::string cmd = fmt::format("\"{}\" \"{}\" \"{}\"", python, RLG_PLOTS_SCRIPT, out_dir);
-      if (std::system(cmd.c_str()) != 0) fmt::print(stderr, "rlg-paper: the plots failed ({})\n", cmd);
+      bool stopped = false;
+      const int rc = run_plots(python, RLG_PLOTS_SCRIPT, out_dir, stopped);
+      if (stopped || rlg::host::interrupted()) {
+        fmt::print(stderr, "rlg-paper: interrupted by {} while plotting: records.csv and report.json are whole, the "
+                   "figures finished before it are in place\n", rlg::host::interrupt_name());
+        return rlg::host::kInterruptedExit;
+      }
+      if (rc != 0) {
+        fmt::print(stderr, "rlg-paper: the plots failed ({} {} {}: {})\n", python, RLG_PLOTS_SCRIPT, out_dir,
+                   rc < 0 ? "could not be started" : fmt::format("exit status {}", rc));
+        return 1;
+      }
     } else {
       fmt::print("rlg-paper: no plots: {} not found (create it: /usr/bin/python3 -m venv build/venv && "
                  "build/venv/bin/pip install -r host_tools/python/requirements.txt)\n", python);

@@ -13,6 +13,7 @@
 #include "calibration.hpp"
 #include "capture_format.hpp"
 #include "fw_record.hpp"
+#include "interrupt.hpp"
 #include "output_file.hpp"
 #include "pipeline_setup.hpp"
 #include "records.hpp"
@@ -111,7 +112,9 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
                  total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 0.0, secs,
                  wall > 0 ? secs / wall : 0.0, out.records->count());
     }
-    return out.error.empty();
+    // A failed write, or SIGINT / SIGTERM: stop at this block boundary (the
+    // records made so far are whole, each candump line too).
+    return out.error.empty() && !rlg::host::interrupted();
   });
   if (!quiet) fmt::print(stderr, "\n");
   if (!out.error.empty()) {
@@ -121,6 +124,14 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
   if (end.status != rlg::fw::Status::Ok) {
     fmt::print(stderr, "rlg-run: the firmware refused a block: {}\n", rlg::fw::status_text(end.status));
     return 1;
+  }
+  if (end.stopped && rlg::host::interrupted()) {
+    fmt::print(stderr, "rlg-run: interrupted by {} after {} sample pairs ({:.3f} s of samples{}): keeping the {} records "
+               "made\n", rlg::host::interrupt_name(), done, static_cast<double>(done) / out.fs,
+               total > 0 ? fmt::format(", {:.1f} % of the input", 100.0 * static_cast<double>(done) / static_cast<double>(total))
+                         : std::string(),
+               out.records->count());
+    return rlg::host::kInterruptedExit;
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   fmt::print("rlg-run: {} sample pairs in {:.2f} s ({:.1f}x real time); {} crossings, {} records; flags seen: {}\n", done,
@@ -145,12 +156,16 @@ int main(int argc, char** argv) {
   src_group->add_option("--raw", raw, "raw little-endian interleaved int16 capture (needs --fs, --bits, --dither-frequency)");
   src_group->add_option("--simulate", simulate, "host-in-the-loop: a scenario name (paper, paper-noisy) or JSON file");
   src_group->require_option(1);
-  app.add_option("--fs", fs, "raw capture: sample rate, Hz");
-  app.add_option("--bits", bits, "raw capture: ADC bits (codes right-justified)");
-  app.add_option("--full-scale", full_scale, "raw capture: ADC full scale, V (informational)");
+  // Ranges are checked here or, for what becomes a firmware setting, by
+  // pipeline_config() before anything is narrowed (--output-rate 4294968.296
+  // is refused, not wrapped to 1 record/s).
+  app.add_option("--fs", fs, "raw capture: sample rate, Hz")->check(CLI::PositiveNumber);
+  app.add_option("--bits", bits, "raw capture: ADC bits (codes right-justified)")->check(CLI::Range(2, 16));
+  app.add_option("--full-scale", full_scale, "raw capture: ADC full scale, V (informational)")->check(CLI::Range(1e-6, 1e4));
   app.add_option("--set", overrides, "simulation: override a scenario field, e.g. --set adc.bits=12");
-  app.add_option("-d,--duration", duration, "simulation: seconds to simulate");
-  app.add_option("--dither-frequency", dither_hz, "nominal dither frequency, Hz (default: from the sidecar or scenario)");
+  app.add_option("-d,--duration", duration, "simulation: seconds to simulate")->check(CLI::PositiveNumber);
+  app.add_option("--dither-frequency", dither_hz, "nominal dither frequency, Hz (default: from the sidecar or scenario)")
+      ->check(CLI::PositiveNumber);
   app.add_option("-r,--output-rate", output_rate, "output records per second (1 for calibration; 100, 1000 for navigation)")
       ->capture_default_str();
   app.add_option("--sync", sync, "dither removal: turnaround (default, exact for any noise injection) or midway")
@@ -172,6 +187,7 @@ int main(int argc, char** argv) {
   app.add_flag("--can-fd", can_fd, "--candump: one 48-byte CAN FD frame per record instead of six classic frames");
   app.add_flag("-q,--quiet", quiet, "no progress line");
   CLI11_PARSE(app, argc, argv);
+  rlg::host::install_interrupt_handlers();  // Ctrl-C stops at a block boundary, outputs kept whole
 
   try {
     std::optional<rlg::hal::ReplayAdcSource> replay;
@@ -209,7 +225,10 @@ int main(int argc, char** argv) {
     settings.interpolation = !no_interp;
     settings.estimate_records = estimate_window;
     settings.estimate_slices = estimate_slices;
-    if (!calibration.empty()) settings.compensation = rlg::host::read_calibration_file(calibration);
+    if (!calibration.empty()) {
+      settings.compensation = rlg::host::read_calibration_file(calibration, fs);  // its sample rate must be this run's
+      if (!settings.compensation->warning.empty()) fmt::print(stderr, "rlg-run: warning: {}\n", settings.compensation->warning);
+    }
     const rlg::fw::PipelineConfig cfg = rlg::host::pipeline_config(settings);
 
     rlg::host::RecordsMeta meta;
@@ -232,13 +251,14 @@ int main(int argc, char** argv) {
       outs.crossings->write("t0_s,direction,phase_fringes,s_samples,sin_h1,sin_h2,p1_samples,p2_samples\n");
     }
     const int rc = simulation ? run(*simulation, cfg, outs, quiet, what) : run(*replay, cfg, outs, quiet, what);
-    if (rc != 0) return rc;
+    if (rc != 0 && rc != rlg::host::kInterruptedExit) return rc;
     outs.records->commit();
     if (outs.crossings) outs.crossings->commit();
     if (outs.candump) outs.candump->commit();
-    fmt::print("rlg-run: wrote {}{}{}\n", out, crossings_out.empty() ? "" : " and " + crossings_out,
-               candump_out.empty() ? "" : " and " + candump_out);
-    return 0;
+    fmt::print("rlg-run: wrote {}{}{}{}\n", out, crossings_out.empty() ? "" : " and " + crossings_out,
+               candump_out.empty() ? "" : " and " + candump_out,
+               rc == 0 ? "" : fmt::format(" ({} records, up to the {})", outs.records->count(), rlg::host::interrupt_name()));
+    return rc;
   } catch (const rlg::hal::CaptureError& e) {
     fmt::print(stderr, "rlg-run: bad capture: {}\n", e.what());
     return 2;
