@@ -5,7 +5,6 @@
 // curve's minimum for the bias instability.
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,6 +15,8 @@
 
 #include "allan.hpp"
 #include "allan_report.hpp"
+#include "calibration.hpp"
+#include "output_file.hpp"
 #include "records.hpp"
 
 int main(int argc, char** argv) {
@@ -30,6 +31,9 @@ int main(int argc, char** argv) {
   app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor, arcsec per count (1/4 fringe)");
   app.add_option("--capture", sidecar, "capture sidecar: takes the scale factor from it");
   app.add_option("-o,--out", out, "results as JSON")->capture_default_str();
+  bool refuse_flagged = false;
+  app.add_flag("--refuse-flagged", refuse_flagged, "refuse records with status flags (by default the longest run of "
+               "unflagged records is analysed, and the rest left out and counted)");
   rlg::host::NoiseFitOptions fit_opt;
   std::string weights = "edf";
   bool keep_unresolved = false;
@@ -53,11 +57,10 @@ int main(int argc, char** argv) {
     double a = 0, b = 0;
     const bool with_g = !calibration.empty();
     if (with_g) {
-      std::ifstream in(calibration);
-      if (!in) throw std::runtime_error(fmt::format("{}: cannot open the calibration", calibration));
-      const auto j = nlohmann::json::parse(in);
-      a = j.at("a").get<double>();
-      b = j.at("b").get<double>();
+      const rlg::host::CalibrationFileValues cal = rlg::host::read_calibration_file(calibration, rf.sample_rate_hz);
+      if (!cal.warning.empty()) fmt::print(stderr, "rlg-allan: warning: {}\n", cal.warning);
+      a = cal.a;
+      b = cal.b;
     }
     // Without a calibration file, the records' own G (from a compensating
     // firmware) is analysed when it differs from X.
@@ -65,21 +68,58 @@ int main(int argc, char** argv) {
     if (!with_g) {
       for (const auto& r : rf.records) recorded_g = recorded_g || r.g_counts != r.x_counts;
     }
-    std::vector<double> x, g;
-    std::size_t flagged = 0;
-    double tau0 = 0;
-    for (std::size_t i = 0; i < rf.records.size(); ++i) {
-      const auto& r = rf.records[i];
-      if (i > 0 && tau0 == 0) tau0 = r.t_end_s - rf.records[i - 1].t_end_s;
-      if (r.status != 0) {
-        ++flagged;
+    // Flagged records are never joined across: an Allan deviation of a
+    // series with a hole in it is not the series'. The longest run of
+    // unflagged records is analysed (or, --refuse-flagged, any flag refuses).
+    std::size_t flagged = 0, flagged_runs = 0;
+    std::size_t best_first = 0, best_n = 0;
+    for (std::size_t i = 0; i < rf.records.size();) {
+      if (rf.records[i].status != 0) {
+        const std::size_t start = i;
+        while (i < rf.records.size() && rf.records[i].status != 0) ++i;
+        flagged += i - start;
+        ++flagged_runs;
         continue;
       }
+      const std::size_t start = i;
+      while (i < rf.records.size() && rf.records[i].status == 0) ++i;
+      if (i - start > best_n) {
+        best_first = start;
+        best_n = i - start;
+      }
+    }
+    if (flagged > 0 && refuse_flagged) {
+      for (const auto& r : rf.records) {
+        if (r.status != 0) {
+          fmt::print(stderr, "rlg-allan: {}: record {} has status 0x{:04x} ({}); {} flagged records in {} runs "
+                     "(--refuse-flagged; without it the longest unflagged run is analysed)\n", records_file, r.sequence,
+                     r.status, rlg::host::status_names(r.status), flagged, flagged_runs);
+          return 2;
+        }
+      }
+    }
+    const std::size_t left_out = rf.records.size() - best_n;
+    if (flagged > 0 && best_n > 0) {
+      const auto& f = rf.records[best_first];
+      const auto& l = rf.records[best_first + best_n - 1];
+      fmt::print("rlg-allan: {} flagged records in {} runs; analysing the longest unflagged run, records {}..{} "
+                 "(t_end {:.3f} to {:.3f} s, {} records); {} records left out ({} flagged, {} unflagged outside the run)\n",
+                 flagged, flagged_runs, f.sequence, l.sequence, f.t_end_s, l.t_end_s, best_n, left_out, flagged,
+                 left_out - flagged);
+    }
+    std::vector<double> x, g;
+    double tau0 = 0;
+    for (std::size_t i = best_first; i < best_first + best_n; ++i) {
+      const auto& r = rf.records[i];
+      if (i > best_first && tau0 == 0) tau0 = r.t_end_s - rf.records[i - 1].t_end_s;
       x.push_back(r.x_counts);
       g.push_back(recorded_g ? r.g_counts : r.x_counts - a * r.y_samples - b * r.z_samples);
     }
     if (!(tau0 > 0) || x.size() < 5) {
-      fmt::print(stderr, "rlg-allan: {} usable records: too few for an Allan deviation\n", x.size());
+      fmt::print(stderr, "rlg-allan: {} usable records{}: too few for an Allan deviation\n", x.size(),
+                 flagged > 0 ? fmt::format(" in the longest unflagged run ({} flagged records in {} runs)", flagged,
+                                           flagged_runs)
+                             : std::string());
       return 2;
     }
     // counts per period -> deg/h
@@ -87,6 +127,11 @@ int main(int argc, char** argv) {
     for (auto& v : x) v *= to_deg_h;
     for (auto& v : g) v *= to_deg_h;
     nlohmann::json j = {{"records", records_file}, {"tau0_s", tau0}, {"records_used", x.size()}, {"records_flagged", flagged},
+                        {"flagged_runs", flagged_runs}, {"records_left_out", left_out},
+                        {"span", {{"first_sequence", rf.records[best_first].sequence},
+                                  {"last_sequence", rf.records[best_first + best_n - 1].sequence},
+                                  {"t_first_end_s", rf.records[best_first].t_end_s},
+                                  {"t_last_end_s", rf.records[best_first + best_n - 1].t_end_s}}},
                         {"unit", "deg/h"}};
     auto analyse = [&](const char* name, const std::vector<double>& y) {
       const auto ad = rlg::host::overlapping_adev(y, tau0);
@@ -141,10 +186,15 @@ int main(int argc, char** argv) {
     };
     analyse("X", x);
     if (with_g || recorded_g) analyse("G", g);
-    std::ofstream(out) << j.dump(2) << "\n";
+    rlg::host::OutputFile file(out);  // whole or not at all; every write checked
+    file.write(j.dump(2) + "\n");
+    file.commit();
     fmt::print("\nrlg-allan: wrote {}\n", out);
   } catch (const rlg::host::RecordsError& e) {
     fmt::print(stderr, "rlg-allan: bad records: {}\n", e.what());
+    return 2;
+  } catch (const rlg::host::CalibrationError& e) {
+    fmt::print(stderr, "rlg-allan: bad calibration: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {
     fmt::print(stderr, "rlg-allan: {}\n", e.what());
