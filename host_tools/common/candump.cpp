@@ -1,8 +1,16 @@
 #include "candump.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <utility>
+
+#include "interrupt.hpp"
 
 namespace rlg::host {
 
@@ -255,41 +263,121 @@ std::string candump_line(const fw::can::Frame& f, std::uint64_t time_us, const s
   return buf;
 }
 
-CandumpReader::CandumpReader(const std::filesystem::path& file)
-    : file_(std::make_unique<std::ifstream>(file, std::ios::binary)), in_(file_.get()), name_(file.string()) {
-  if (!*file_) throw CandumpError(name_ + ": cannot open the candump log");
+CandumpReader::CandumpReader(const std::filesystem::path& file) : name_(file.string()) {
+  fd_ = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) {
+    const int e = errno;
+    throw CandumpError(name_ + ": cannot open the candump log: " + std::strerror(e));
+  }
+  struct stat st {};
+  if (::fstat(fd_, &st) == 0 && S_ISDIR(st.st_mode)) {
+    ::close(fd_);
+    fd_ = -1;
+    throw CandumpError(name_ + ": is a folder, not a candump log");
+  }
 }
 
 CandumpReader::CandumpReader(std::istream& in, std::string name) : in_(&in), name_(std::move(name)) {}
 
-bool CandumpReader::next(CandumpEntry& out) {
+CandumpReader::~CandumpReader() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+CandumpReader::Got CandumpReader::next_line(std::string_view& line) {
+  return fd_ >= 0 ? next_line_fd(line) : next_line_stream(line);
+}
+
+CandumpReader::Got CandumpReader::next_line_stream(std::string_view& line) {
   // Bounded lines: a file that is not text (no newline for megabytes) is
   // refused at the first kMaxCandumpLine + 2 characters, not read whole.
-  char buf[kMaxCandumpLine + 2];
+  line_buf_.resize(kMaxCandumpLine + 2);
+  if (!in_->good()) return Got::End;
+  in_->getline(line_buf_.data(), static_cast<std::streamsize>(line_buf_.size()));
+  const auto got = static_cast<std::size_t>(in_->gcount());
+  if (in_->bad()) throw CandumpError(name_ + ":" + std::to_string(line_ + 1) + ": read error");
+  if (in_->fail()) {
+    if (got == 0 && in_->eof()) return Got::End;
+    in_->clear();
+    in_->ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+    return Got::TooLong;
+  }
+  // gcount counts the newline when it was extracted (not at the end of the file).
+  const std::size_t len = in_->eof() ? got : (got > 0 ? got - 1 : 0);
+  line = std::string_view(line_buf_.data(), len);
+  return Got::Line;
+}
+
+CandumpReader::Got CandumpReader::next_line_fd(std::string_view& line) {
+  bool skipping = false;  // inside a line that is too long: drop up to its newline
   for (;;) {
-    if (!in_->good()) return false;
-    in_->getline(buf, sizeof buf);
-    const auto got = static_cast<std::size_t>(in_->gcount());
-    if (in_->bad()) throw CandumpError(name_ + ":" + std::to_string(line_ + 1) + ": read error");
-    if (in_->fail()) {
-      if (got == 0 && in_->eof()) return false;
-      ++line_;
-      in_->clear();
-      in_->ignore(std::numeric_limits<std::streamsize>::max(), '\n');
-      throw CandumpError(name_ + ":" + std::to_string(line_) + ": line is longer than " +
-                         std::to_string(kMaxCandumpLine) + " characters (not a candump log?)");
+    const std::size_t nl = buf_.find('\n', pos_);
+    if (nl != std::string::npos) {
+      const std::size_t start = pos_;
+      pos_ = nl + 1;
+      if (skipping || nl - start > kMaxCandumpLine + 1) return Got::TooLong;
+      line_buf_.assign(buf_, start, nl - start);
+      line = line_buf_;
+      return Got::Line;
     }
+    if (buf_.size() - pos_ > kMaxCandumpLine + 1) {
+      // No newline in reach: the line is too long; forget what we have of it.
+      skipping = true;
+      buf_.clear();
+      pos_ = 0;
+    }
+    if (eof_) {
+      if (pos_ >= buf_.size()) {
+        if (skipping) {
+          return Got::TooLong;
+        }
+        return Got::End;
+      }
+      // The last line, without a newline.
+      line_buf_.assign(buf_, pos_, std::string::npos);
+      pos_ = buf_.size();
+      if (skipping) return Got::TooLong;
+      line = line_buf_;
+      return Got::Line;
+    }
+    if (pos_ > 0) {
+      buf_.erase(0, pos_);
+      pos_ = 0;
+    }
+    char chunk[65536];
+    const ssize_t n = ::read(fd_, chunk, sizeof chunk);
+    if (n > 0) {
+      buf_.append(chunk, static_cast<std::size_t>(n));
+    } else if (n == 0) {
+      eof_ = true;
+    } else if (errno == EINTR) {
+      if (host::interrupted()) {
+        interrupted_ = true;
+        return Got::End;
+      }
+    } else {
+      const int e = errno;
+      throw CandumpError(name_ + ":" + std::to_string(line_ + 1) + ": read error: " + std::strerror(e));
+    }
+  }
+}
+
+bool CandumpReader::next(CandumpEntry& out) {
+  for (;;) {
+    std::string_view line;
+    const Got got = next_line(line);
+    if (got == Got::End) return false;
     ++line_;
-    // gcount counts the newline when it was extracted (not at the end of the file).
-    const std::size_t len = in_->eof() ? got : (got > 0 ? got - 1 : 0);
-    std::string_view line(buf, len);
+    if (got == Got::TooLong) {
+      const std::string why = "line is longer than " + std::to_string(kMaxCandumpLine) + " characters (not a candump log?)";
+      throw CandumpError(name_ + ":" + std::to_string(line_) + ": " + why, line_, why);
+    }
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     bool blank = true;
     for (char c : line) blank = blank && is_space(c);
     if (blank) continue;
     std::string why;
     if (!parse_candump_line(line, out, why)) {
-      throw CandumpError(name_ + ":" + std::to_string(line_) + ": " + why);
+      throw CandumpError(name_ + ":" + std::to_string(line_) + ": " + why, line_, why);
     }
     return true;
   }

@@ -24,6 +24,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "rlg/fw/can_protocol.hpp"
 
@@ -32,6 +33,17 @@ namespace rlg::host {
 class CandumpError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+  /// A malformed line (the reader goes on with the next one): its number and
+  /// the reason without the "file:line: " prefix.
+  CandumpError(const std::string& what, std::uint64_t line, std::string reason)
+      : std::runtime_error(what), line_(line), reason_(std::move(reason)) {}
+  /// 0 for an error that is not one line's (cannot open, read error).
+  std::uint64_t line() const { return line_; }
+  const std::string& reason() const { return reason_; }
+
+ private:
+  std::uint64_t line_ = 0;
+  std::string reason_;
 };
 
 /// One line of a candump -L log.
@@ -60,25 +72,47 @@ bool is_fd_length(std::uint32_t len);
 std::string candump_line(const fw::can::Frame& f, std::uint64_t time_us, const std::string& iface);
 
 /// Reads a candump -L log line by line. Empty lines are skipped; anything
-/// else that is not a candump line throws CandumpError "file:line: reason".
+/// else that is not a candump line throws CandumpError "file:line: reason"
+/// (with line() and reason()), after which next() goes on with the next line:
+/// a caller that counts and skips malformed lines (rlg-canlog --log) catches
+/// it and calls next() again. A line longer than kMaxCandumpLine is refused
+/// at that length and the rest of it skipped, never read whole (a 1 MB line).
 class CandumpReader {
  public:
-  /// Opens `file`; throws CandumpError "<file>: cannot open" if it cannot.
+  /// Opens `file` (a log, or a FIFO / stdin that candump writes into);
+  /// throws CandumpError "<file>: cannot open ..." or "<file>: is a folder".
+  /// A file is read with read(2): a SIGINT or SIGTERM that arrives while it
+  /// waits for input (interrupt.hpp, installed without SA_RESTART) ends the
+  /// input there, interrupted() then says so.
   explicit CandumpReader(const std::filesystem::path& file);
   /// Reads from `in` (kept by reference), naming it `name` in errors.
   CandumpReader(std::istream& in, std::string name);
+  ~CandumpReader();
+  CandumpReader(const CandumpReader&) = delete;
+  CandumpReader& operator=(const CandumpReader&) = delete;
 
   /// The next entry; false at the end of the input.
   bool next(CandumpEntry& out);
   /// The number of the line last read (1-based).
   std::uint64_t line() const { return line_; }
   const std::string& name() const { return name_; }
+  /// The input ended because SIGINT / SIGTERM arrived while waiting for it.
+  bool interrupted() const { return interrupted_; }
 
  private:
-  std::unique_ptr<std::ifstream> file_;
+  enum class Got : std::uint8_t { Line, TooLong, End };
+  Got next_line(std::string_view& line);
+  Got next_line_stream(std::string_view& line);
+  Got next_line_fd(std::string_view& line);
+
+  int fd_ = -1;
   std::istream* in_ = nullptr;
   std::string name_;
-  std::string buf_;
+  std::string buf_;          ///< fd input not yet consumed (from pos_)
+  std::size_t pos_ = 0;
+  bool eof_ = false;
+  bool interrupted_ = false;
+  std::string line_buf_;
   std::uint64_t line_ = 0;
 };
 

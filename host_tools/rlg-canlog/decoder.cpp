@@ -70,21 +70,66 @@ void Decoder::on_frame(const can::Frame& f, std::uint64_t time_us, bool error_fr
 void Decoder::on_record(const fw::OutputRecord& r, std::uint64_t time_us) {
   ++s_.records;
   s_.status_bits_seen |= r.status;
-  if (s_.last_sequence) {
-    const std::uint32_t last = *s_.last_sequence;
-    if (r.sequence > last && r.sequence - last > 1) {
+  if (!s_.first_sequence) s_.first_sequence = r.sequence;
+  const std::uint32_t seq = r.sequence;
+  if (highest_ && seq <= *highest_) {
+    const std::uint32_t hi = *highest_;
+    if (hi - seq > kReorderWindow) {
+      // Far behind anything seen: the node restarted (RESET) and counts again.
+      release_all();
+      restart_pending_ = true;
+      highest_.reset();
+    } else if (held_.count(seq) != 0 || (released_ && seq == *released_)) {
+      ++s_.duplicates;
+      --s_.records;
+      return;
+    } else if (released_ && seq < *released_ && !restart_pending_) {
+      // Later than the window: its place was written already.
+      ++s_.late_dropped;
+      --s_.records;
+      return;
+    } else {
+      ++s_.out_of_order;
+      if (s_.out_of_order_list.size() < kMaxListed) s_.out_of_order_list.push_back({seq, hi, time_us});
+    }
+  }
+  if (!highest_ || seq > *highest_) highest_ = seq;
+  held_.emplace(seq, Held{r, time_us});
+  while (held_.size() > kReorderWindow) {
+    const auto first = held_.begin();
+    const Held h = first->second;
+    held_.erase(first);
+    release(h);
+  }
+}
+
+void Decoder::release(const Held& h) {
+  const fw::OutputRecord& r = h.record;
+  if (released_) {
+    const std::uint32_t last = *released_;
+    if (restart_pending_) {
+      ++s_.restarts;
+      if (s_.restart_list.size() < kMaxListed) s_.restart_list.push_back({last, r.sequence, h.time_us});
+    } else if (r.sequence > last + 1) {
       ++s_.gaps;
       s_.missing_records += r.sequence - last - 1;
-      if (s_.gap_list.size() < kMaxListed) s_.gap_list.push_back({last + 1, r.sequence - 1, time_us});
-    } else if (r.sequence <= last) {
-      ++s_.restarts;
-      if (s_.restart_list.size() < kMaxListed) s_.restart_list.push_back({last, r.sequence, time_us});
+      if (s_.gap_list.size() < kMaxListed) s_.gap_list.push_back({last + 1, r.sequence - 1, h.time_us});
     }
-  } else {
-    s_.first_sequence = r.sequence;
   }
+  restart_pending_ = false;
+  released_ = r.sequence;
   s_.last_sequence = r.sequence;
   if (on_record_) on_record_(r);
+}
+
+void Decoder::release_all() {
+  for (const auto& [seq, h] : held_) release(h);
+  held_.clear();
+}
+
+void Decoder::on_malformed_line(std::uint64_t line, std::string reason) {
+  ++s_.malformed_lines;
+  if (s_.malformed_list.size() < kMaxListed) s_.malformed_list.push_back({line, std::move(reason)});
 }
 
 void Decoder::on_status(const can::NodeStatus& st) {
@@ -108,6 +153,7 @@ void Decoder::finish() {
   if (asm_.started && asm_.have != 0) ++asm_.incomplete;
   asm_.have = 0;
   asm_.started = false;
+  release_all();
   s_.crc_errors_records = asm_.crc_errors;
   s_.incomplete = asm_.incomplete;
 }
@@ -177,8 +223,21 @@ std::string summary_text(const Summary& s) {
   }
   if (s.gap_list.size() > 20) gaps += ", ...";
   line(gaps);
+  if (s.out_of_order > 0 || s.late_dropped > 0 || s.duplicates > 0) {
+    std::string oo = fmt::format("  out of order: {} records arrived after a later one and were put back in their place",
+                                 s.out_of_order);
+    for (std::size_t i = 0; i < s.out_of_order_list.size() && i < 20; ++i) {
+      oo += fmt::format("{} {} after {}", i == 0 ? ":" : ",", s.out_of_order_list[i].sequence, s.out_of_order_list[i].after);
+    }
+    if (s.out_of_order_list.size() > 20) oo += ", ...";
+    if (s.late_dropped > 0) {
+      oo += fmt::format("; {} came more than {} records late and were left out", s.late_dropped, kReorderWindow);
+    }
+    if (s.duplicates > 0) oo += fmt::format("; {} duplicates left out", s.duplicates);
+    line(oo);
+  }
   if (s.restarts > 0) {
-    std::string rs = fmt::format("  sequence restarts (node reset or reordering): {}", s.restarts);
+    std::string rs = fmt::format("  sequence restarts (node reset): {}", s.restarts);
     for (std::size_t i = 0; i < s.restart_list.size() && i < 10; ++i) {
       rs += fmt::format("{} {} -> {}", i == 0 ? ":" : ",", s.restart_list[i].from, s.restart_list[i].to);
     }
@@ -186,6 +245,15 @@ std::string summary_text(const Summary& s) {
   }
   line(fmt::format("  CRC errors: {} in record frames, {} in other frames; incomplete records: {}; wrong lengths: {}",
                    s.crc_errors_records, s.crc_errors_other, s.incomplete, s.bad_length));
+  if (s.malformed_lines > 0) {
+    std::string ml = fmt::format("  malformed lines skipped: {}", s.malformed_lines);
+    for (std::size_t i = 0; i < s.malformed_list.size() && i < 20; ++i) {
+      ml += fmt::format("\n    line {}: {}", s.malformed_list[i].line, s.malformed_list[i].reason);
+    }
+    if (s.malformed_lines > 20) ml += fmt::format("\n    ... ({} more; all line numbers in --summary, up to {})",
+                                                  s.malformed_lines - 20, kMaxListed);
+    line(ml);
+  }
   if (s.last_status) {
     const auto& st = *s.last_status;
     line(fmt::format("  node status: transmit-queue drops {} and lost ADC blocks {} while listening (counters now {}, "
@@ -226,6 +294,12 @@ nlohmann::json summary_json(const Summary& s, double fs) {
   for (const auto& g : s.gap_list) gaps.push_back({{"first", g.first}, {"last", g.last}, {"time_s", seconds(g.time_us)}});
   json restarts = json::array();
   for (const auto& r : s.restart_list) restarts.push_back({{"from", r.from}, {"to", r.to}, {"time_s", seconds(r.time_us)}});
+  json out_of_order = json::array();
+  for (const auto& o : s.out_of_order_list) {
+    out_of_order.push_back({{"sequence", o.sequence}, {"after", o.after}, {"time_s", seconds(o.time_us)}});
+  }
+  json malformed = json::array();
+  for (const auto& m : s.malformed_list) malformed.push_back({{"line", m.line}, {"reason", m.reason}});
   json acks = json::array();
   for (const auto& a : s.ack_list) {
     acks.push_back({{"time_s", seconds(a.time_us)},
@@ -258,6 +332,13 @@ nlohmann::json summary_json(const Summary& s, double fs) {
       {"gaps_listed_complete", s.gap_list.size() == s.gaps},
       {"sequence_restarts", s.restarts},
       {"restarts", restarts},
+      {"out_of_order_records", s.out_of_order},
+      {"out_of_order", out_of_order},
+      {"late_records_left_out", s.late_dropped},
+      {"duplicate_records_left_out", s.duplicates},
+      {"malformed_lines", s.malformed_lines},
+      {"malformed", malformed},
+      {"malformed_listed_complete", s.malformed_list.size() == s.malformed_lines},
       {"crc_errors_record_frames", s.crc_errors_records},
       {"crc_errors_other_frames", s.crc_errors_other},
       {"incomplete_records", s.incomplete},

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +30,20 @@ struct Restart {
   std::uint64_t time_us = 0;
 };
 
+/// A record that arrived after one with a higher sequence number (two
+/// swapped records: "3" after "4"): put back in its place, not a gap.
+struct OutOfOrder {
+  std::uint32_t sequence = 0;
+  std::uint32_t after = 0;    ///< the highest sequence seen when it arrived
+  std::uint64_t time_us = 0;
+};
+
+/// A line of the candump log that is not a candump line (skipped).
+struct MalformedLine {
+  std::uint64_t line = 0;
+  std::string reason;
+};
+
 struct AckSeen {
   std::uint64_t time_us = 0;
   fw::can::Ack ack{};
@@ -44,6 +59,12 @@ struct Summary {
   std::vector<Gap> gap_list;          ///< the first kMaxListed of them
   std::uint64_t restarts = 0;
   std::vector<Restart> restart_list;
+  std::uint64_t out_of_order = 0;       ///< records that came late and were put back in sequence order
+  std::vector<OutOfOrder> out_of_order_list;
+  std::uint64_t late_dropped = 0;       ///< came later than the reorder window: left out of the records (and their gap stays)
+  std::uint64_t duplicates = 0;         ///< a sequence number already seen in the window: left out
+  std::uint64_t malformed_lines = 0;    ///< log lines that are not candump lines (skipped)
+  std::vector<MalformedLine> malformed_list;
   std::uint64_t crc_errors_records = 0;  ///< record frames with a bad CRC-8 (the assembler's count)
   std::uint64_t crc_errors_other = 0;    ///< node status, parameter and ACK frames with a bad CRC-8
   std::uint64_t bad_length = 0;          ///< gyro frames with the wrong data length
@@ -68,6 +89,14 @@ struct Summary {
 
 inline constexpr std::size_t kMaxListed = 1000;
 
+/// Records are handed on in sequence order: a complete record waits until
+/// kReorderWindow later ones have arrived (or the input ends), so one that
+/// arrives up to that many records late is put back in its place (counted as
+/// out of order, not as missing). One that comes later still is left out and
+/// counted (late_dropped); a sequence that drops further back than the
+/// window is a restart of the node (RESET).
+inline constexpr std::size_t kReorderWindow = 16;
+
 class Decoder {
  public:
   using RecordSink = std::function<void(const fw::OutputRecord&)>;
@@ -76,18 +105,31 @@ class Decoder {
   /// One received frame with its receive time. Error frames (SocketCAN's
   /// CAN_ERR_FLAG) are only counted.
   void on_frame(const fw::can::Frame& f, std::uint64_t time_us, bool error_frame = false);
-  /// The end of the input: a record still being assembled counts as incomplete.
+  /// A log line that was not a candump line (skipped): counted, the first kMaxListed listed.
+  void on_malformed_line(std::uint64_t line, std::string reason);
+  /// The end of the input: a record still being assembled counts as
+  /// incomplete; the records waiting in the reorder window are handed on.
   void finish();
 
   const Summary& summary() const { return s_; }
 
  private:
+  struct Held {
+    fw::OutputRecord record;
+    std::uint64_t time_us;
+  };
   void on_record(const fw::OutputRecord& r, std::uint64_t time_us);
+  void release(const Held& h);
+  void release_all();
   void on_status(const fw::can::NodeStatus& st);
 
   RecordSink on_record_;
   fw::can::RecordAssembler asm_{};
   Summary s_;
+  std::map<std::uint32_t, Held> held_;            ///< complete records waiting for their turn, by sequence
+  std::optional<std::uint32_t> highest_;          ///< the highest sequence arrived since the last restart
+  std::optional<std::uint32_t> released_;         ///< the last sequence handed on
+  bool restart_pending_ = false;                  ///< the next release follows a restart
   bool finished_ = false;
 };
 

@@ -6,8 +6,10 @@
 // traffic, and sends the configuration commands, each acknowledged.
 //
 // Exit codes: 0 done; 1 the interface or a file could not be used; 2 bad
-// input (options, a malformed log, a calibration file); 3 a command was
-// refused or not acknowledged in time.
+// input (options, a calibration file); 3 a command was refused or not
+// acknowledged in time; 130 stopped by SIGINT / SIGTERM (the records up to
+// then, the candump copy and the summary are written whole). Malformed log
+// lines are counted, listed with their line numbers and skipped.
 #include <csignal>
 #include <cstdio>
 #include <ctime>
@@ -26,6 +28,7 @@
 #include "commands.hpp"
 #include "decoder.hpp"
 #include "fw_record.hpp"
+#include "interrupt.hpp"
 #include "output_file.hpp"
 #include "records.hpp"
 
@@ -33,9 +36,6 @@ namespace {
 
 namespace can = rlg::fw::can;
 using rlg::canlog::Received;
-
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
 
 std::uint64_t realtime_us() {
   timespec ts{};
@@ -108,7 +108,8 @@ int main(int argc, char** argv) {
   auto* o_dump = app.add_option("--candump-out", candump_out,
                                 "also write every frame received (and the commands sent) as a candump -L log");
   auto* o_sum = app.add_option("--summary", summary_out, "also write the summary (gaps, CRC errors, node status, ACKs) as JSON");
-  app.add_option("--sample-rate", fs, "the gyro's ADC sample rate, Hz: t_end_s = end sample / this")->capture_default_str();
+  auto* o_fs = app.add_option("--sample-rate", fs, "the gyro's ADC sample rate, Hz: t_end_s = end sample / this")
+                   ->capture_default_str();
   auto* o_dur = app.add_option("-d,--duration", duration, "interface: stop logging after this many seconds (default: "
                                                           "until SIGINT / SIGTERM)");
   auto* o_count = app.add_option("-n,--count", count, "stop after this many records");
@@ -153,7 +154,14 @@ int main(int argc, char** argv) {
   std::optional<rlg::host::CalibrationFileValues> cal;
   if (o_set->count() > 0) {
     try {
-      cal = rlg::host::read_calibration_file(set_cal);
+      // The gyro's sample rate is known here only when --sample-rate was given.
+      const std::optional<double> gyro_fs = o_fs->count() > 0 ? std::optional<double>(fs) : std::nullopt;
+      cal = rlg::host::read_calibration_file(set_cal, gyro_fs);
+      if (!cal->warning.empty()) fmt::print(stderr, "rlg-canlog: warning: {}\n", cal->warning);
+      if (!gyro_fs && cal->sample_rate_hz) {
+        fmt::print(stderr, "rlg-canlog: {} was made at {} Hz: make sure the gyro samples at that rate (give "
+                   "--sample-rate to have it checked)\n", set_cal, *cal->sample_rate_hz);
+      }
     } catch (const rlg::host::CalibrationError& e) {
       fmt::print(stderr, "rlg-canlog: bad calibration: {}\n", e.what());
       return 2;
@@ -203,12 +211,9 @@ int main(int argc, char** argv) {
     decoder.on_frame(rx.frame, rx.time_us, rx.error_frame);
   };
 
-  struct sigaction sa{};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: poll() returns EINTR and the loop sees g_stop
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  // No SA_RESTART: poll() on the socket and read() on a log that is a FIFO
+  // return EINTR, and the loop sees the flag.
+  rlg::host::install_interrupt_handlers(rlg::host::SyscallsAfterSignal::Interrupt);
 
   nlohmann::json commands_json = nlohmann::json::array();
   std::optional<rlg::canlog::QueryResult> query_result;
@@ -255,11 +260,19 @@ int main(int argc, char** argv) {
       const auto t0 = clock::now();
       auto last_progress = t0, last_flush = t0;
       Received rx;
-      while (!g_stop) {
+      while (!rlg::host::interrupted()) {
         const auto now = clock::now();
         if (duration > 0 && now - t0 >= std::chrono::duration<double>(duration)) break;
         if (count > 0 && decoder.summary().records >= count) break;
-        const rlg::canlog::RxStatus st = port->receive(rx, std::chrono::milliseconds(200));
+        rlg::canlog::RxStatus st = rlg::canlog::RxStatus::Timeout;
+        try {
+          st = port->receive(rx, std::chrono::milliseconds(200));
+        } catch (const rlg::host::CandumpError& e) {
+          if (e.line() == 0) throw;  // not a line's fault: the log cannot be read
+          // A malformed line: counted, listed, skipped; the log goes on.
+          decoder.on_malformed_line(e.line(), e.reason());
+          continue;
+        }
         if (st == rlg::canlog::RxStatus::End) break;
         if (st == rlg::canlog::RxStatus::Frame) handle(rx);
         if (live && now - last_flush > std::chrono::milliseconds(500)) {
@@ -277,8 +290,8 @@ int main(int argc, char** argv) {
       if (live && !quiet) fmt::print(stderr, "\n");
     }
   } catch (const rlg::host::CandumpError& e) {
-    fmt::print(stderr, "rlg-canlog: bad candump log: {}\n", e.what());
-    return 2;
+    fmt::print(stderr, "rlg-canlog: cannot read the candump log: {}\n", e.what());
+    return 1;
   } catch (const rlg::canlog::PortError& e) {
     // The interface failed under us: say so, and still report what came.
     fmt::print(stderr, "rlg-canlog: {}\n", e.what());
@@ -295,9 +308,13 @@ int main(int argc, char** argv) {
     return 1;
   }
   const auto& s = decoder.summary();
+  const bool stopped = rlg::host::interrupted();
+  if (stopped && rc == 0) rc = rlg::host::kInterruptedExit;
   if (logging) {
-    fmt::print("rlg-canlog: {}: {} records{}\n", source, s.records,
-               outs.csv ? fmt::format(" written to {}", out) : std::string());
+    fmt::print("rlg-canlog: {}: {} records{}{}\n", source, s.records,
+               outs.csv ? fmt::format(" written to {}", out) : std::string(),
+               stopped ? fmt::format(" (stopped by {}: every record complete by then)", rlg::host::interrupt_name())
+                       : std::string());
     fmt::print("{}", rlg::canlog::summary_text(s));
     if (live) {
       fmt::print("  socket: {} frames dropped by the kernel (reader too slow), interface down {} times\n",
@@ -312,6 +329,7 @@ int main(int argc, char** argv) {
     j["socket_receive_drops"] = port->receive_drops();
     j["interface_down_events"] = port->down_events();
     j["commands"] = commands_json;
+    j["interrupted"] = stopped ? nlohmann::json(rlg::host::interrupt_name()) : nlohmann::json(nullptr);
     if (query_result) {
       j["query"] = {{"a_q40", query_result->a_q40},
                     {"b_q40", query_result->b_q40},

@@ -58,10 +58,11 @@ add_test(NAME rlg_canlog.damaged_log_reports_gaps_and_crc_errors
 set_tests_properties(rlg_canlog.damaged_log_reports_gaps_and_crc_errors PROPERTIES FIXTURES_REQUIRED canlog_logs
   PASS_REGULAR_EXPRESSION "sequence gaps: 4 \\(6 records missing\\): 20\\.\\.22, 100\\.\\.100, 150\\.\\.150, 200\\.\\.200\n  CRC errors: 2 in record frames, 1 in other frames; incomplete records: 2; wrong lengths: 0")
 
-# Bad input: a malformed log names file, line and column; wrong options say what is wrong.
+# Bad input: a malformed line is counted, listed with its line and column, and skipped (the six good
+# lines before it are read); wrong options say what is wrong.
 add_test(NAME rlg_canlog.malformed_log_names_file_and_line COMMAND rlg-canlog --log ${_out}/malformed.log -o ${_out}/malformed.csv)
 set_tests_properties(rlg_canlog.malformed_log_names_file_and_line PROPERTIES FIXTURES_REQUIRED canlog_logs
-  PASS_REGULAR_EXPRESSION "rlg-canlog: bad candump log: [^\n]*malformed\\.log:7: 'G' at column 28 is not a hex digit of the identifier")
+  PASS_REGULAR_EXPRESSION "frames: 6 over .*malformed lines skipped: 1\n    line 7: 'G' at column 28 is not a hex digit of the identifier")
 add_test(NAME rlg_canlog.missing_log COMMAND rlg-canlog --log ${_out}/no_such.log -o ${_out}/none.csv)
 set_tests_properties(rlg_canlog.missing_log PROPERTIES PASS_REGULAR_EXPRESSION "no_such\\.log: cannot open the candump log")
 add_test(NAME rlg_canlog.interface_without_socketcan_says_why COMMAND rlg-canlog -i rlgnone0 -d 1)
