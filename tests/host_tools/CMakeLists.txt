@@ -29,6 +29,39 @@ add_test(NAME rlg_run.bad_config COMMAND rlg-run --simulate paper -d 1 -r 7 -q)
 set_tests_properties(rlg_run.bad_config PROPERTIES
   PASS_REGULAR_EXPRESSION "invalid firmware configuration: output rate: 7 records/s gives an output period of 285714 samples at 2000000 Hz; it must be a whole number of samples")
 
+# Issue 12's probes (no silent loss): every output checked and whole, every
+# refusal leaving an existing output as it was, numbers range-checked before
+# narrowing, readers that refuse what is cut short or out of order, and
+# SIGINT / SIGTERM sent to each long-running program. Standard-library Python.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  set(_probes ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/probes.py $<TARGET_FILE_DIR:rlg-run> ${out}/probes
+      ${out}/capture)
+  add_test(NAME robust.fixture COMMAND ${_probes} fixture)
+  set_tests_properties(robust.fixture PROPERTIES FIXTURES_REQUIRED capture FIXTURES_SETUP robust
+                       PASS_REGULAR_EXPRESSION "fixture: ok")
+  foreach(probe run_out_dev_full run_candump_dev_full calib_missing_folder calib_dev_full allan_dev_full
+                allan_missing_folder canlog_dev_full sim_refusal_keeps_the_capture sim_free_space_is_checked_first
+                run_refusals_keep_the_output run_late_bad_code_leaves_no_records paper_plots_failure_is_an_error
+                paper_refusal_keeps_the_folder run_options_never_wrap sidecar_sample_pairs_beyond_the_size_check
+                sidecar_bits_and_types capture_is_a_folder calibration_q40_never_wraps calibration_fields_must_agree
+                calib_refuses_a_non_finite_result records_cut_in_the_last_field records_sequence_must_be_whole_and_rising
+                records_time_must_increase allan_never_joins_across_flagged_records canlog_skips_and_reports_malformed_lines
+                canlog_reports_swapped_records_as_out_of_order)
+    add_test(NAME robust.${probe} COMMAND ${_probes} ${probe})
+    set_tests_properties(robust.${probe} PROPERTIES FIXTURES_REQUIRED "capture;robust" TIMEOUT 600
+                         PASS_REGULAR_EXPRESSION "${probe}: ok")
+  endforeach()
+  foreach(prog rlg-run rlg-sim rlg-paper rlg-canlog)
+    add_test(NAME robust.interrupt.${prog}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_interrupts.py $<TARGET_FILE_DIR:rlg-run>
+                     ${out}/interrupts ${prog})
+    set_tests_properties(robust.interrupt.${prog} PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "${prog}: ok")
+  endforeach()
+else()
+  message(WARNING "no Python 3 interpreter: issue 12's probes and the interrupt tests are not run")
+endif()
+
 add_executable(test_calibration test_calibration.cpp)
 target_link_libraries(test_calibration PRIVATE rlg_host rlg::firmware rlg::sim rlg_hal_sim GTest::gtest_main)
 rlg_project_options(test_calibration)
