@@ -128,7 +128,12 @@ std::int64_t coefficient_q40(double v, const char* what) {
     throw CalibrationError(fmt::format("{} = {:.6e} counts per sample unit is beyond the firmware's +-{:g}: these records "
                                        "are not of a gyro the firmware can compensate", what, v, kMaxCoefficient));
   }
-  return static_cast<std::int64_t>(std::llround(v * kTwo40));
+  const auto q = static_cast<std::int64_t>(std::llround(v * kTwo40));  // |v| <= 2e-3: well within int64
+  if (q > kMaxCoefficientQ40 || q < -kMaxCoefficientQ40) {
+    throw CalibrationError(fmt::format("{} = {:.6e} counts per sample unit rounds to {} x 2^-40, beyond the firmware's "
+                                       "+-{}", what, v, q, kMaxCoefficientQ40));
+  }
+  return q;
 }
 
 CalibrationFileValues parse_calibration(const std::string& text, const std::string& path,

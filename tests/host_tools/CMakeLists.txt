@@ -50,7 +50,8 @@ if(Python3_Interpreter_FOUND)
                 canlog_reports_swapped_records_as_out_of_order)
     add_test(NAME robust.${probe} COMMAND ${_probes} ${probe})
     set_tests_properties(robust.${probe} PROPERTIES FIXTURES_REQUIRED "capture;robust" TIMEOUT 600
-                         PASS_REGULAR_EXPRESSION "${probe}: ok")
+                         PASS_REGULAR_EXPRESSION "${probe}: ok"
+                         ENVIRONMENT "RLG_PYTHON=${RLG_PYTHON};RLG_PLOTS_SCRIPT=${PROJECT_SOURCE_DIR}/host_tools/python/rlg_plots.py")
   endforeach()
   foreach(prog rlg-run rlg-sim rlg-paper rlg-canlog)
     add_test(NAME robust.interrupt.${prog}
@@ -63,7 +64,7 @@ else()
 endif()
 
 add_executable(test_calibration test_calibration.cpp)
-target_link_libraries(test_calibration PRIVATE rlg_host rlg::firmware rlg::sim rlg_hal_sim GTest::gtest_main)
+target_link_libraries(test_calibration PRIVATE rlg_host rlg::firmware rlg::sim rlg_hal_sim GTest::gtest_main fmt::fmt)
 rlg_project_options(test_calibration)
 target_compile_options(test_calibration PRIVATE -Wno-conversion -Wno-double-promotion -Wno-old-style-cast)
 gtest_discover_tests(test_calibration DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

@@ -4,12 +4,17 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <random>
+#include <sstream>
 #include <string>
+
+#include <fmt/format.h>
 
 #include "../firmware/fw_sim_harness.hpp"
 #include "calibration.hpp"
 #include "fw_record.hpp"
+#include "output_file.hpp"
 #include "records.hpp"
 #include "rlg/sim/scenario.hpp"
 
@@ -281,4 +286,163 @@ TEST(Calibration, OnDeviceEstimateAgreesWithRlgCalibOnTheSameRecords) {
   ASSERT_GT(n, 20);
   const double vx = sx2 / n - (sx / n) * (sx / n), vg = sg2 / n - (sg / n) * (sg / n);
   EXPECT_LT(vg, vx / 50);
+}
+
+namespace {
+
+const std::string kColumns = "sequence,t_end_s,x_counts,y_samples,z_samples,g_counts,status,crossings\n";
+
+std::string records_error(const std::string& text, Gaps gaps = Gaps::Refuse) {
+  std::istringstream in(text);
+  try {
+    (void)read_records(in, "r.csv", gaps);
+  } catch (const RecordsError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+std::string calibration_error(const std::string& text, std::optional<double> fs = 2e6) {
+  try {
+    (void)parse_calibration(text, "cal.json", fs);
+  } catch (const CalibrationError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+}  // namespace
+
+// Issue 12: a records file cut inside its last field (718 -> 7) was accepted.
+TEST(Records, ALastLineWithoutItsNewlineIsRefusedEvenWhenItParses) {
+  const std::string two = kColumns + "0,2.0,1,1,1,1,0x0,718\n1,3.0,1,1,1,1,0x0,718\n";
+  EXPECT_EQ(records_error(two), "");
+  EXPECT_EQ(records_error(two.substr(0, two.size() - 1)),
+            "r.csv:3: the last record has no newline: the file was cut short (its last field may be incomplete: "
+            "\"1,3.0,1,1,1,1,0x0,718\")");
+  EXPECT_NE(records_error(two.substr(0, two.size() - 3)).find("r.csv:3: the last record has no newline"), std::string::npos);
+  EXPECT_EQ(records_error(kColumns.substr(0, kColumns.size() - 1)), "") << "a header alone (no records) is not a cut record";
+}
+
+TEST(Records, CountsAreWholeNumbersWithin32BitsNeverNarrowed) {
+  const auto with = [](const std::string& seq, const std::string& status, const std::string& crossings) {
+    return kColumns + "0,2.0,1,1,1,1,0x0,1\n" + seq + ",3.0,1,1,1,1," + status + "," + crossings + "\n";
+  };
+  EXPECT_EQ(records_error(with("1", "0x8000", "4294967295")), "");
+  EXPECT_EQ(records_error(with("1e20", "0x0", "1")), "r.csv:3: field sequence is not a whole number (decimal digits): \"1e20\"");
+  EXPECT_EQ(records_error(with("30.5", "0x0", "1")), "r.csv:3: field sequence is not a whole number (decimal digits): \"30.5\"");
+  EXPECT_EQ(records_error(with("-1", "0x0", "1")), "r.csv:3: field sequence is not a whole number (decimal digits): \"-1\"");
+  EXPECT_EQ(records_error(with("4294967296", "0x0", "1")), "r.csv:3: field sequence = 4294967296 is beyond 32 bits");
+  EXPECT_EQ(records_error(with("1", "0x100000000", "1")), "r.csv:3: field status = 0x100000000 is beyond 32 bits");
+  EXPECT_EQ(records_error(with("1", "0x1G", "1")),
+            "r.csv:3: field status is not a whole number (0x... or decimal digits): \"0x1G\"");
+  EXPECT_EQ(records_error(with("1", "0x0", "7.5")), "r.csv:3: field crossings is not a whole number (decimal digits): \"7.5\"");
+  EXPECT_EQ(records_error(with("1", "0x0", "99999999999999999999")), "r.csv:3: field crossings = 99999999999999999999 is beyond 32 bits");
+}
+
+TEST(Records, TimeMustIncreaseExceptAfterARestart) {
+  EXPECT_EQ(records_error(kColumns + "0,2.0,1,1,1,1,0x0,1\n1,2.0,1,1,1,1,0x0,1\n"),
+            "r.csv:3: t_end_s 2.0 does not increase (the previous record ends at 2)");
+  EXPECT_EQ(records_error(kColumns + "0,2.0,1,1,1,1,0x0,1\n1,1.5,1,1,1,1,0x0,1\n"),
+            "r.csv:3: t_end_s 1.5 does not increase (the previous record ends at 2)");
+  // A reset of the gyro (sequence back to 0) restarts its time too.
+  EXPECT_EQ(records_error(kColumns + "0,2.0,1,1,1,1,0x0,1\n1,3.0,1,1,1,1,0x0,1\n0,2.0,1,1,1,1,0x0,1\n", Gaps::Allow), "");
+  EXPECT_NE(records_error(kColumns + "0,2.0,1,1,1,1,0x0,1\n1,3.0,1,1,1,1,0x0,1\n0,2.0,1,1,1,1,0x0,1\n1,1.0,1,1,1,1,0x0,1\n",
+                          Gaps::Allow)
+                .find("r.csv:5: t_end_s 1.0 does not increase"),
+            std::string::npos);
+}
+
+// Issue 12: a_q40 = 2^64 - 95564146 was taken as -95564146; a NaN calibration was written.
+TEST(CalibrationFile, Q40ValuesAreCheckedBeforeNarrowingAndAgreeWithAAndB) {
+  const double a = 8.691508436524513e-05, b = 2.3487233723743935e-05;
+  const auto q = [](double v) { return static_cast<long long>(std::llround(v * 1099511627776.0)); };
+  const auto file = [&](const std::string& aq, const std::string& bq, const std::string& extra = "") {
+    return fmt::format("{{\"a\": {:.17g}, \"b\": {:.17g}, \"a_q40\": {}, \"b_q40\": {}, \"sample_rate_hz\": 2000000.0{}}}", a, b,
+                       aq, bq, extra);
+  };
+  const CalibrationFileValues v = parse_calibration(file(std::to_string(q(a)), std::to_string(q(b))), "cal.json", 2e6);
+  EXPECT_EQ(v.a_q40, 95564146);
+  EXPECT_EQ(v.b_q40, q(b));
+  EXPECT_EQ(v.a, a);
+  EXPECT_EQ(*v.sample_rate_hz, 2e6);
+  EXPECT_TRUE(v.warning.empty());
+  EXPECT_EQ(calibration_error(file(std::to_string(q(a) + 1), std::to_string(q(b) - 1))), "") << "+-1 allowed";
+  EXPECT_EQ(calibration_error(file("18446744073613987470", std::to_string(q(b)))),
+            "cal.json: a_q40: 18446744073613987470 is beyond +-2199023255 (+-0.002 counts per sample unit, the firmware's "
+            "limit): not this gyro's calibration?");
+  EXPECT_EQ(calibration_error(file("-95564146", std::to_string(q(b)))),
+            fmt::format("cal.json: a_q40: -95564146 disagrees with a = {:.17g}: round(a x 2^40) = 95564146 (both must say "
+                        "the same coefficient; was one of them edited?)", a));
+  EXPECT_EQ(calibration_error(file(std::to_string(q(a)), "2199023256")).find("cal.json: b_q40: 2199023256 is beyond"), 0u);
+  EXPECT_EQ(calibration_error(file("\"95564146\"", std::to_string(q(b)))),
+            "cal.json: a_q40: expected an integer (round(coefficient x 2^40)), got string");
+  EXPECT_EQ(calibration_error(file(std::to_string(q(a)), "null")),
+            "cal.json: b_q40: expected an integer (round(coefficient x 2^40)), got null");
+  EXPECT_EQ(calibration_error(file("95564146.0", std::to_string(q(b)))),
+            "cal.json: a_q40: expected an integer (round(coefficient x 2^40)), got number (95564146.0)");
+  EXPECT_EQ(calibration_error("{\"b_q40\": 1}"),
+            "cal.json: a_q40: missing (an integer, round(a x 2^40); write the file with rlg-calib)");
+  EXPECT_EQ(calibration_error("[1, 2]"), "cal.json: expected a JSON object (rlg-calib's calibration file), got array");
+  EXPECT_EQ(calibration_error("{\"a_q40\": "), "cal.json: not JSON (parse error at line 1, column 11: syntax error while "
+                                                "parsing value - unexpected end of input; expected '[', '{', or a literal)");
+}
+
+TEST(CalibrationFile, ItsSampleRateMustBeTheRunsAndAFileWithoutOneIsAWarning) {
+  const std::string base = "{\"a_q40\": 95564146, \"b_q40\": 25824487";
+  EXPECT_EQ(calibration_error(base + ", \"sample_rate_hz\": 1000000}"),
+            "cal.json: sample_rate_hz: made at 1000000 Hz, this run samples at 2000000 Hz (a and b are per sample: "
+            "calibrate on records of this rate)");
+  EXPECT_EQ(calibration_error(base + ", \"sample_rate_hz\": 1000000}", 1e6), "");
+  EXPECT_EQ(calibration_error(base + ", \"sample_rate_hz\": \"2e6\"}"),
+            "cal.json: sample_rate_hz: expected a number in [1000, 100000000] Hz, got string");
+  const CalibrationFileValues v = parse_calibration(base + "}", "cal.json", 2e6);
+  EXPECT_EQ(v.warning, "cal.json: no sample_rate_hz: cannot check that it was made at this run's 2000000 Hz (a and b are "
+                       "per sample; rlg-calib writes the rate)");
+  EXPECT_EQ(v.a, 95564146 / 1099511627776.0) << "a from a_q40 when the file has no a";
+  EXPECT_TRUE(parse_calibration(base + "}", "cal.json", std::nullopt).warning.empty()) << "no run rate to compare with";
+  try {
+    (void)read_calibration_file(fs::temp_directory_path().string());
+    ADD_FAILURE() << "a folder was read as a calibration";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find(": is a folder, not a calibration file"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Calibration, ANonFiniteOrOutOfRangeResultIsRefusedNotWritten) {
+  CalibrationOptions opt;
+  opt.sample_rate_hz = 2e6;
+  opt.min_span_s = 1;
+  auto r = synthetic(1e-4, 2e-5, 0.02, 200, 7);
+  r[50].x_counts = 1e308;
+  try {
+    (void)calibrate(r, opt);
+    ADD_FAILURE() << "calibrated records with X = 1e308";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("the regression gives a = "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("largest |X| 1e+308"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(coefficient_q40(8.691508436524513e-05, "a"), 95564146);
+  EXPECT_EQ(coefficient_q40(-2199023255.0 / 1099511627776.0, "a"), -2199023255LL) << "the limit itself";
+  EXPECT_THROW((void)coefficient_q40(-2e-3, "a"), CalibrationError) << "2e-3 x 2^40 rounds to one beyond the limit";
+  EXPECT_THROW((void)coefficient_q40(std::nan(""), "a"), CalibrationError);
+  EXPECT_THROW((void)coefficient_q40(1e308, "a"), CalibrationError);
+  EXPECT_THROW((void)coefficient_q40(2.1e-3, "b"), CalibrationError);
+}
+
+TEST(OutputFile, FreeSpaceIsAskedOfTheFileSystemTheFolderWillBeOn) {
+  const fs::path missing = fs::temp_directory_path() / "rlg_no_such_dir" / "deeper";
+  const std::uint64_t free = free_bytes(missing);  // its nearest existing parent is asked
+  EXPECT_GT(free, 0u);
+  EXPECT_NO_THROW(require_free_space(missing, 1, "one byte"));
+  try {
+    require_free_space(missing, free + (1ULL << 40), "the capture");
+    ADD_FAILURE() << "a terabyte more than is free was allowed";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not enough free disk space: the capture needs " + std::to_string(free + (1ULL << 40)) +
+                                         " bytes"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(missing.parent_path()));
 }
