@@ -184,3 +184,131 @@ TEST(Replay, ReplaysTheSimulatorsBytesAndRefusesBadRawCaptures) {
         << e.what();
   }
 }
+
+namespace {
+
+std::string text_of(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string sidecar_error(const nlohmann::json& j) {
+  try {
+    (void)rlg::hal::parse_capture_sidecar(j.dump(), "dir/capture.json");
+  } catch (const CaptureError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+}  // namespace
+
+// Issue 12: sample_pairs 2^62 + 1e7 wrapped the size check, 2^63 was called
+// negative, bits 14.5 was accepted, "359" gave the library's type_error text.
+TEST(Capture, SidecarFieldsAreRangeCheckedBeforeNarrowingAndNamed) {
+  const nlohmann::json good = {{"format", "int16le-interleaved"}, {"channels", 2}, {"sample_rate_hz", 2e6}, {"bits", 14},
+                               {"full_scale_v", 1.0}, {"sample_pairs", 1000}, {"data_file", "capture.bin"},
+                               {"scenario", {{"dither", {{"frequency_hz", 359.0}}}}}};
+  const CaptureInfo info = rlg::hal::parse_capture_sidecar(good.dump(), "dir/capture.json");
+  EXPECT_EQ(info.sample_pairs, 1000);
+  EXPECT_EQ(info.bits, 14);
+  EXPECT_EQ(info.dither_frequency_hz.value_or(0), 359.0);
+  EXPECT_EQ(info.data_file, fs::path("dir/capture.bin"));
+  auto with = [&](const char* key, const nlohmann::json& v) {
+    nlohmann::json j = good;
+    j[key] = v;
+    return sidecar_error(j);
+  };
+  const std::string f = "dir/capture.json: sidecar field ";
+  EXPECT_EQ(with("sample_pairs", (1ULL << 62) + 10000000ULL),
+            f + "\"sample_pairs\": 4611686018437387904 pairs is out of range [0, 2305843009213693952]");
+  EXPECT_EQ(with("sample_pairs", 1ULL << 63), f + "\"sample_pairs\": 9223372036854775808 pairs is out of range [0, 2305843009213693952]");
+  EXPECT_EQ(with("sample_pairs", -1), f + "\"sample_pairs\": -1 pairs is out of range [0, 2305843009213693952]");
+  EXPECT_EQ(with("sample_pairs", 1000.5), f + "\"sample_pairs\": expected an integer in [0, 2305843009213693952] pairs, got number (1000.5)");
+  EXPECT_EQ(with("bits", 14.5), f + "\"bits\": expected an integer in [2, 16] bits, got number (14.5)");
+  EXPECT_EQ(with("bits", 17), f + "\"bits\": 17 bits is out of range [2, 16]");
+  EXPECT_EQ(with("sample_rate_hz", "2000000"), f + "\"sample_rate_hz\": expected a number in [1000, 100000000] Hz, got string");
+  EXPECT_EQ(with("sample_rate_hz", nullptr), f + "\"sample_rate_hz\": expected a number in [1000, 100000000] Hz, got null");
+  EXPECT_EQ(with("data_file", ""), f + "\"data_file\": must not be empty");
+  EXPECT_EQ(with("data_file", 3), f + "\"data_file\": expected a string, got integer");
+  EXPECT_EQ(with("channels", 1), "dir/capture.json: \"channels\" must be 2 (ch1, ch2 interleaved), not 1");
+  nlohmann::json j = good;
+  j["scenario"]["dither"]["frequency_hz"] = "359";
+  EXPECT_EQ(sidecar_error(j), f + "\"scenario.dither.frequency_hz\": expected a number in [0.001, 1000000] Hz, got string");
+  j.erase("bits");
+  EXPECT_EQ(sidecar_error(j), f + "\"bits\" is missing");
+  EXPECT_EQ(sidecar_error(nlohmann::json::array()), "dir/capture.json: sidecar is not a JSON object (got array)");
+  try {
+    (void)read_capture_info(fs::temp_directory_path());
+    ADD_FAILURE() << "a folder was read as a sidecar";
+  } catch (const CaptureError& e) {
+    EXPECT_NE(std::string(e.what()).find(": is a folder, not a capture sidecar"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("underflow"), std::string::npos) << e.what();
+  }
+}
+
+// A capture writer that is not finished (an error, a refusal, an exception)
+// leaves the folder as it was; a finished one is a whole capture even when
+// it is shorter than the scenario (the sidecar says what was written).
+TEST(Capture, AnUnfinishedWriterLeavesTheFolderAsItWas) {
+  Scenario s = load_scenario("paper");
+  s.duration_s = 0.02;
+  const fs::path dir = write_run("unfinished", s);
+  const auto before = fs::file_size(dir / "capture.bin");
+  const std::string side_before = text_of(dir / "capture.json");
+  {
+    Scenario longer = s;
+    longer.duration_s = 0.05;
+    Simulator sim(longer);
+    CaptureWriter w(dir, sim);
+    sim.set_truth_sink(&w);
+    std::vector<std::int16_t> buf(2 * 20000);
+    sim.generate(buf);
+    w.write_samples(buf);
+  }  // destroyed without finish()
+  EXPECT_EQ(fs::file_size(dir / "capture.bin"), before);
+  EXPECT_EQ(text_of(dir / "capture.json"), side_before);
+  for (const auto& e : fs::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  }
+  // Finished early: a whole capture of the pairs written.
+  {
+    Scenario longer = s;
+    longer.duration_s = 0.05;
+    Simulator sim(longer);
+    CaptureWriter w(dir, sim);
+    sim.set_truth_sink(&w);
+    std::vector<std::int16_t> buf(2 * 30000);
+    sim.generate(buf);
+    w.write_samples(buf);
+    w.finish();
+  }
+  const CaptureInfo info = read_capture_info(dir / "capture.json");
+  EXPECT_EQ(info.sample_pairs, 30000);
+}
+
+TEST(Capture, ACaptureThatDoesNotFitIsRefusedBeforeAnythingIsMade) {
+  Scenario s = load_scenario("paper");
+  s.duration_s = 1e6;  // 8e12 bytes of samples
+  Simulator sim(s);
+  EXPECT_GE(rlg::sim::capture_bytes_needed(sim), 8'000'000'000'000ULL);
+  EXPECT_EQ(rlg::sim::capture_bytes_needed(sim) - rlg::sim::capture_bytes_needed(sim, false),
+            4ULL * static_cast<std::uint64_t>(sim.total_samples()))
+      << "the samples: 4 bytes a pair";
+  // The truth files: 718 crossings/s of ~130 characters, 1 period/s of ~80: bounded at 200 and 120.
+  EXPECT_GT(rlg::sim::capture_bytes_needed(sim, false), 718ULL * 130 * 1'000'000);
+  EXPECT_LT(rlg::sim::capture_bytes_needed(sim, false), 2.2 * 359 * 200 * 1e6 + 130 * 1e6);
+  const fs::path dir = fs::temp_directory_path() / "rlg_capture_no_room" / "out";
+  fs::remove_all(dir.parent_path());
+  try {
+    CaptureWriter w(dir, sim);
+    ADD_FAILURE() << "8 TB were allowed";
+  } catch (const CaptureWriteError& e) {
+    EXPECT_NE(std::string(e.what()).find("not enough free disk space: the capture (capture.bin and the truth files) needs"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir.parent_path()));
+}
