@@ -74,8 +74,8 @@ void Decoder::on_record(const fw::OutputRecord& r, std::uint64_t time_us) {
   const std::uint32_t seq = r.sequence;
   if (highest_ && seq <= *highest_) {
     const std::uint32_t hi = *highest_;
-    if (hi - seq > kReorderWindow) {
-      // Far behind anything seen: the node restarted (RESET) and counts again.
+    if (hi - seq > kReorderWindow && seq <= kReorderWindow) {
+      // Back near 0, far behind anything seen: the node restarted (RESET) and counts again.
       release_all();
       restart_pending_ = true;
       highest_.reset();

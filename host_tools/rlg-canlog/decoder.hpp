@@ -93,8 +93,10 @@ inline constexpr std::size_t kMaxListed = 1000;
 /// kReorderWindow later ones have arrived (or the input ends), so one that
 /// arrives up to that many records late is put back in its place (counted as
 /// out of order, not as missing). One that comes later still is left out and
-/// counted (late_dropped); a sequence that drops further back than the
-/// window is a restart of the node (RESET).
+/// counted (late_dropped); a sequence that drops back further than the
+/// window to a number within the window's length of 0 is a restart of the
+/// node (RESET counts from 0 again; a reset within a log's first 16 records
+/// shows as duplicates).
 inline constexpr std::size_t kReorderWindow = 16;
 
 class Decoder {

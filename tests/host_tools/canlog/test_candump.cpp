@@ -3,9 +3,13 @@
 // what format_candump_line writes reads back bit for bit.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "candump.hpp"
 
@@ -262,6 +266,55 @@ TEST(CandumpReader, MissingFile) {
     CandumpReader r(std::filesystem::path("/nonexistent/bus.log"));
     FAIL();
   } catch (const CandumpError& e) {
-    EXPECT_STREQ(e.what(), "/nonexistent/bus.log: cannot open the candump log");
+    EXPECT_STREQ(e.what(), "/nonexistent/bus.log: cannot open the candump log: No such file or directory");
+    EXPECT_EQ(e.line(), 0u) << "not a line's fault";
+  }
+  try {
+    CandumpReader r(std::filesystem::temp_directory_path());
+    FAIL() << "a folder was opened as a log";
+  } catch (const CandumpError& e) {
+    EXPECT_NE(std::string(e.what()).find(": is a folder, not a candump log"), std::string::npos) << e.what();
+  }
+}
+
+// The file reader (read(2), what rlg-canlog --log uses) gives what the stream
+// reader gives: the same entries, the same refusals with line() and reason(),
+// a 1 MB line refused at 512 characters and skipped, a last line without a
+// newline read, and reading going on after every refusal.
+TEST(CandumpReader, TheFileReaderSkipsWhatTheStreamReaderSkips) {
+  std::string text = "(1.000000) can0 110#00\n\n(1.000100) can0 111#01\r\n(1.000200) can0 112#0G\n";
+  text += std::string(1 << 20, '9') + "\n";                      // line 5: a megabyte
+  text += std::string("(1.0003\0) can0 113#03\n", 22);           // line 6: a NUL
+  text += "(1.000400) can0 114#04\n(1.000500) can0 115#05";      // lines 7, 8 (no newline)
+  const auto path = std::filesystem::temp_directory_path() / "rlg_candump_fd.log";
+  {
+    std::ofstream(path, std::ios::binary) << text;
+  }
+  std::istringstream in(text);
+  CandumpReader from_stream(in, path.string());
+  CandumpReader from_file(path);
+  for (CandumpReader* r : {&from_stream, &from_file}) {
+    std::vector<std::uint32_t> ids;
+    std::vector<std::pair<std::uint64_t, std::string>> bad;
+    CandumpEntry e;
+    for (int guard = 0; guard < 100; ++guard) {
+      try {
+        if (!r->next(e)) break;
+        ids.push_back(e.frame.id);
+      } catch (const CandumpError& err) {
+        bad.emplace_back(err.line(), err.reason());
+        EXPECT_EQ(std::string(err.what()), path.string() + ":" + std::to_string(err.line()) + ": " + err.reason());
+      }
+    }
+    EXPECT_EQ(ids, (std::vector<std::uint32_t>{0x110, 0x111, 0x114, 0x115}));
+    ASSERT_EQ(bad.size(), 3u);
+    EXPECT_EQ(bad[0].first, 4u);
+    EXPECT_EQ(bad[0].second, "'G' at column 22 is not a hex digit of the data");
+    EXPECT_EQ(bad[1].first, 5u);
+    EXPECT_EQ(bad[1].second, "line is longer than 512 characters (not a candump log?)");
+    EXPECT_EQ(bad[2].first, 6u);
+    EXPECT_NE(bad[2].second.find("\\x00"), std::string::npos) << bad[2].second;
+    EXPECT_EQ(r->line(), 8u);
+    EXPECT_FALSE(r->interrupted());
   }
 }

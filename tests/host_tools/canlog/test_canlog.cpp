@@ -209,6 +209,91 @@ TEST(CanlogDecoder, ARecordCutOffAtTheEndCountsAsIncomplete) {
   EXPECT_EQ(d.summary.incomplete, 1u);
 }
 
+namespace {
+
+/// The frames of a healthy run regrouped per record (its frames and its status frame).
+std::vector<std::vector<StampedFrame>> per_record(const NodeBus& nb) {
+  const auto rec_of = test::record_of_frames(nb.bus);
+  std::vector<std::vector<StampedFrame>> out;
+  for (std::size_t i = 0; i < nb.bus.size(); ++i) {
+    if (rec_of[i] >= out.size()) out.resize(rec_of[i] + 1);
+    out[rec_of[i]].push_back(nb.bus[i]);
+  }
+  return out;
+}
+
+std::vector<StampedFrame> flat(const std::vector<std::vector<StampedFrame>>& recs, const std::vector<std::size_t>& order) {
+  std::vector<StampedFrame> out;
+  for (std::size_t k : order) out.insert(out.end(), recs[k].begin(), recs[k].end());
+  return out;
+}
+
+std::vector<std::uint32_t> sequences(const Decoded& d) {
+  std::vector<std::uint32_t> s;
+  for (const auto& r : d.records) s.push_back(r.sequence);
+  return s;
+}
+
+}  // namespace
+
+// Two swapped records are out of order, not two missing ones (the bug was
+// "2 records missing" and a CSV going backwards), and come out in place.
+TEST(CanlogDecoder, SwappedRecordsAreOutOfOrderNotMissing) {
+  auto nbp = healthy_run(2.0, 100.0, can::FrameFormat::Classic);
+  const auto recs = per_record(*nbp);
+  const std::size_t n = recs.size() - 1;  // the last one may be incomplete at the run's end
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < n; ++k) order.push_back(k);
+  std::swap(order[50], order[51]);
+  std::swap(order[120], order[123]);  // three apart, within the window
+  const Decoded d = decode_via_log(flat(recs, order), nbp->fs());
+  EXPECT_EQ(d.summary.gaps, 0u);
+  EXPECT_EQ(d.summary.missing_records, 0u);
+  EXPECT_EQ(d.summary.restarts, 0u);
+  EXPECT_EQ(d.summary.out_of_order, 4u) << "50 after 51; 121, 122 and 120 after 123";
+  ASSERT_GE(d.summary.out_of_order_list.size(), 1u);
+  EXPECT_EQ(d.summary.out_of_order_list[0].sequence, nbp->records[50].sequence);
+  EXPECT_EQ(d.summary.out_of_order_list[0].after, nbp->records[51].sequence);
+  std::vector<std::uint32_t> want;
+  for (std::size_t k = 0; k < n; ++k) want.push_back(nbp->records[k].sequence);
+  EXPECT_EQ(sequences(d), want) << "handed on in sequence order";
+  EXPECT_NE(canlog::summary_text(d.summary).find("out of order: 4 records arrived after a later one"), std::string::npos);
+}
+
+// Later than the reorder window: its place is written already, so it is
+// left out and counted, and the gap it left stays a gap.
+TEST(CanlogDecoder, ARecordLaterThanTheWindowIsLeftOutAndItsGapStays) {
+  auto nbp = healthy_run(2.0, 100.0, can::FrameFormat::Classic);
+  const auto recs = per_record(*nbp);
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < 100; ++k) {
+    if (k != 40) order.push_back(k);
+    if (k == 40 + canlog::kReorderWindow + 2) order.push_back(40);
+  }
+  const Decoded d = decode_via_log(flat(recs, order), nbp->fs());
+  EXPECT_EQ(d.summary.late_dropped, 1u);
+  EXPECT_EQ(d.summary.gaps, 1u);
+  EXPECT_EQ(d.summary.missing_records, 1u);
+  EXPECT_EQ(d.records.size(), 99u);
+  EXPECT_EQ(d.summary.records, 99u) << "a record left out is not counted as received";
+}
+
+// A node reset (sequence back to 0, far behind) is a restart, not reordering.
+TEST(CanlogDecoder, ASequenceFarBackIsARestart) {
+  auto nbp = healthy_run(2.0, 100.0, can::FrameFormat::Classic);
+  const auto recs = per_record(*nbp);
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < 100; ++k) order.push_back(k);
+  for (std::size_t k = 0; k < 30; ++k) order.push_back(k);  // as after a RESET
+  const Decoded d = decode_via_log(flat(recs, order), nbp->fs());
+  EXPECT_EQ(d.summary.restarts, 1u);
+  EXPECT_EQ(d.summary.out_of_order, 0u);
+  EXPECT_EQ(d.summary.gaps, 0u);
+  ASSERT_EQ(d.records.size(), 130u);
+  EXPECT_EQ(d.records[99].sequence, nbp->records[99].sequence);
+  EXPECT_EQ(d.records[100].sequence, nbp->records[0].sequence);
+}
+
 // ---- the command client against fake ports ----
 
 namespace {
