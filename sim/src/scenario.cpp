@@ -37,6 +37,11 @@ class ObjectReader : public json_fields::FieldReader<ScenarioFail> {
 };
 
 std::vector<RatePoint> load_profile(const std::filesystem::path& file, const std::string& field) {
+  // A regular file only: a device or FIFO (/dev/zero) would be read without end.
+  std::error_code ec;
+  if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec)) {
+    throw ScenarioError(fmt::format("{}: rate profile \"{}\" is not a regular file", field, file.string()));
+  }
   std::ifstream in(file);
   if (!in) throw ScenarioError(fmt::format("{}: cannot open rate profile \"{}\"", field, file.string()));
   std::vector<RatePoint> pts;
