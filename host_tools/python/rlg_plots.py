@@ -132,4 +132,4 @@ if __name__ == "__main__":
     except KeyboardInterrupt:
         sys.exit(130)
     except OSError as e:
-        sys.exit(f"rlg_plots.py: {e.filename or sys.argv[1]}: {e.strerror or e}")
+        sys.exit(f"rlg_plots.py: {e.filename2 or e.filename or sys.argv[1]}: {e.strerror or e}")

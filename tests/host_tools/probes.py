@@ -270,6 +270,23 @@ def paper_plots_failure_is_an_error():
     check(os.path.exists(os.path.join(d, "records.csv")) and os.path.exists(os.path.join(d, "report.json")),
           "the records and the report are whole and in place")
     no_temp_files(d)
+    # The plot script itself (with the project's Python): each figure drawn into a temporary file and
+    # renamed; one that cannot be put in place fails the script (exit 1, naming it), no temporary file stays.
+    python, script = os.environ.get("RLG_PYTHON", ""), os.environ.get("RLG_PLOTS_SCRIPT", "")
+    if not (python and os.path.exists(python)):
+        print("(no RLG_PYTHON: the plot script is not run)")
+        return
+    os.makedirs(os.path.join(d, "fig5_allan.png"))  # a folder where the last figure goes
+    p = subprocess.run([python, script, d], capture_output=True, text=True, timeout=300)
+    check(p.returncode == 1, f"plot script exit {p.returncode}: {p.stderr[-1500:]}")
+    has(p.stderr, r"rlg_plots\.py: .*fig5_allan\.png", "the figure it could not write")
+    for f in ("fig2_x_before.png", "fig3_y_z.png", "fig4_g_after.png"):
+        check(os.path.getsize(os.path.join(d, f)) > 10000, f"{f} in place")
+    no_temp_files(d)
+    os.rmdir(os.path.join(d, "fig5_allan.png"))
+    p = subprocess.run([python, script, d], capture_output=True, text=True, timeout=300)
+    check(p.returncode == 0 and os.path.getsize(os.path.join(d, "fig5_allan.png")) > 10000, f"plots: {p.stderr[-1500:]}")
+    no_temp_files(d)
 
 
 @probe
