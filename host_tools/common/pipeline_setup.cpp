@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+#include "rlg/fw/sample_ring.hpp"
+#include "rlg/fw/sync_lowpass.hpp"
+
 #include <fmt/format.h>
 
 namespace rlg::host {
@@ -70,7 +73,26 @@ fw::PipelineConfig pipeline_config(const FirmwareSettings& s) {
   fw::DerivedConfig d{};
   const fw::Status st = fw::validate(c, d);
   switch (st) {
-    case fw::Status::Ok: return c;
+    case fw::Status::Ok: {
+      // The raw-counter fallback (start-up, a stopped dither, above the bias)
+      // keeps a counter snapshot for each output instant until it expires,
+      // fallback_lag_samples later; a block adds up to kMaxBlockSamples more.
+      // More instants than its 16 snapshots and the oldest are lost: their
+      // records get X = 0 and the next one the rest (found by fuzz_raw_capture
+      // at 200 kHz and 1000 records/s). Refused here until the firmware keeps
+      // enough; 2 MHz, 1 MHz and 500 kHz take 1000 records/s.
+      const std::uint64_t pending = (d.fallback_lag_samples + fw::kMaxBlockSamples) / d.output_period_samples + 2;
+      if (pending > static_cast<std::uint64_t>(fw::SyncLowpassState::kSnapshots)) {
+        throw SettingsError(fmt::format("output rate: {} records/s is too fast for {} Hz: an output instant waits {} samples "
+                                        "({} output periods) for its turnarounds, more than the firmware's {} counter "
+                                        "snapshots cover; at most {:.6g} records/s at this sample rate and dither frequency",
+                                        s.output_rate_hz, s.sample_rate_hz, d.fallback_lag_samples + fw::kMaxBlockSamples,
+                                        pending, fw::SyncLowpassState::kSnapshots,
+                                        s.sample_rate_hz * (fw::SyncLowpassState::kSnapshots - 2) /
+                                            static_cast<double>(d.fallback_lag_samples + fw::kMaxBlockSamples)));
+      }
+      return c;
+    }
     case fw::Status::OutputPeriodNotWhole:
       throw SettingsError(fmt::format("output rate: {} records/s gives an output period of {:.6g} samples at {} Hz; it must "
                                       "be a whole number of samples", s.output_rate_hz,

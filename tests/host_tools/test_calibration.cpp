@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,8 @@
 #include "calibration.hpp"
 #include "fw_record.hpp"
 #include "output_file.hpp"
+#include "pipeline_setup.hpp"
+#include "rlg/fw/pipeline.hpp"
 #include "records.hpp"
 #include "rlg/sim/scenario.hpp"
 
@@ -445,4 +448,78 @@ TEST(OutputFile, FreeSpaceIsAskedOfTheFileSystemTheFolderWillBeOn) {
         << e.what();
   }
   EXPECT_FALSE(fs::exists(missing.parent_path()));
+}
+
+namespace {
+
+/// Records of the firmware on a clean dithered quadrature signal (no lock-in,
+/// no noise) at `fs`, fed in blocks of `block` pairs.
+std::vector<rlg::fw::OutputRecord> dithered_records(const rlg::fw::PipelineConfig& cfg, double fs, double fd,
+                                                    std::size_t pairs, std::size_t block) {
+  std::vector<std::int16_t> codes(2 * pairs);
+  const double A = 0.25 * fs / (2 * kPi * fd);  // 0.25 rad per sample at the rate peaks
+  for (std::size_t k = 0; k < pairs; ++k) {
+    const double psi = A * std::sin(2 * kPi * fd * static_cast<double>(k) / fs) + 0.003 * static_cast<double>(k);
+    codes[2 * k] = static_cast<std::int16_t>(std::lround(6000 * std::sin(psi)));
+    codes[2 * k + 1] = static_cast<std::int16_t>(std::lround(6000 * std::cos(psi)));
+  }
+  struct Sink {
+    static void on(void* ctx, const rlg::fw::OutputRecord& r) { static_cast<std::vector<rlg::fw::OutputRecord>*>(ctx)->push_back(r); }
+  };
+  std::vector<rlg::fw::OutputRecord> out;
+  auto st = std::make_unique<rlg::fw::PipelineState>();
+  EXPECT_EQ(rlg::fw::pipeline_init(*st, cfg, rlg::fw::RecordSink{Sink::on, &out}), rlg::fw::Status::Ok);
+  for (std::size_t k = 0; k < pairs; k += block) {
+    const auto n = static_cast<std::uint32_t>(std::min(block, pairs - k));
+    EXPECT_EQ(rlg::fw::pipeline_process(*st, codes.data() + 2 * k, n, k), rlg::fw::Status::Ok);
+  }
+  return out;
+}
+
+}  // namespace
+
+// Found by fuzz_raw_capture: at 200 kHz and 1000 records/s an output instant
+// waits longer for its turnarounds than the firmware's 16 raw-counter
+// snapshots cover, so with 1024-pair blocks the start-up records (made from
+// the raw counter) lose theirs: X = 0, the next record gets the rest, and the
+// records depend on the block size. pipeline_config refuses such a rate; the
+// rates the project uses (up to 1000 records/s at 500 kHz, 1 MHz, 2 MHz) are
+// taken and give the same records whatever the blocks.
+TEST(PipelineSetup, AnOutputRateTheRawCounterFallbackCannotKeepUpWithIsRefused) {
+  FirmwareSettings s = settings_for(2e5, 14, 345.168);
+  s.output_rate_hz = 1000;
+  try {
+    (void)pipeline_config(s);
+    ADD_FAILURE() << "1000 records/s at 200 kHz was accepted";
+  } catch (const SettingsError& e) {
+    EXPECT_NE(std::string(e.what()).find("output rate: 1000 records/s is too fast for 200000 Hz"), std::string::npos) << e.what();
+  }
+  s.output_rate_hz = 500;
+  const rlg::fw::PipelineConfig ok = pipeline_config(s);
+  // What the refusal prevents: the firmware itself takes 1000 records/s at
+  // 200 kHz, and its records then differ between blocks of 1 and 1024 (this
+  // part fails once the firmware keeps enough snapshots: then drop the refusal).
+  rlg::fw::PipelineConfig fast = ok;
+  fast.output_rate_millihz = 1'000'000;
+  const auto one = dithered_records(fast, 2e5, 345.168, 8192, 1), big = dithered_records(fast, 2e5, 345.168, 8192, 1024);
+  ASSERT_EQ(one.size(), big.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < one.size(); ++i) differ += one[i].x_q24 != big[i].x_q24;
+  EXPECT_GT(differ, one.size() / 4) << "the firmware no longer loses raw-counter snapshots at this rate";
+  // Accepted rates: identical records at every block size.
+  for (double fs : {5e5, 1e6, 2e6}) {
+    FirmwareSettings t = settings_for(fs, 14, 359);
+    t.output_rate_hz = 1000;
+    const rlg::fw::PipelineConfig c = pipeline_config(t);
+    const std::size_t pairs = static_cast<std::size_t>(fs / 10);  // 100 ms: start-up, raw-counter records
+    const auto a = dithered_records(c, fs, 359, pairs, 1), b = dithered_records(c, fs, 359, pairs, 1024),
+               m = dithered_records(c, fs, 359, pairs, 333);
+    ASSERT_EQ(a.size(), b.size()) << fs;
+    ASSERT_EQ(a.size(), m.size()) << fs;
+    ASSERT_GT(a.size(), 70u) << fs;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].x_q24, b[i].x_q24) << fs << " Hz, record " << i;
+      EXPECT_EQ(a[i].x_q24, m[i].x_q24) << fs << " Hz, record " << i;
+    }
+  }
 }
