@@ -160,6 +160,11 @@ TEST(Scenario, RateProfileFileIsCheckedLineByLine) {
   }
   doc["input"]["file"] = "missing.csv";
   EXPECT_NE(error_of(doc).find("input.file: cannot open rate profile"), std::string::npos);
+  // A device or a folder is refused, not read without end (found by fuzz_scenario's review: /dev/zero).
+  doc["input"]["file"] = "/dev/zero";
+  EXPECT_EQ(error_of(doc), "input.file: rate profile \"/dev/zero\" is not a regular file");
+  doc["input"]["file"] = dir.string();
+  EXPECT_NE(error_of(doc).find("is not a regular file"), std::string::npos);
 }
 
 TEST(Scenario, OverridesReachNestedFields) {
