@@ -1,5 +1,5 @@
-# The fuzz targets' smoke run as a ctest test (20,000 executions each, about
-# a minute with the build), when clang can link libFuzzer with ASan + UBSan
+# The fuzz targets' smoke run as a ctest test (20,000 executions each, 2,000
+# of raw_capture, a whole pipeline run per input), when clang can link libFuzzer with ASan + UBSan
 # (Debian 12: clang libclang-rt-14-dev). The full run, 1e6 executions per
 # target: tests/fuzz/run-fuzzers.sh (README.md here). Added from
 # tests/CMakeLists.txt with add_subdirectory(fuzz); the fuzzers themselves
@@ -19,10 +19,10 @@ if(RLG_FUZZ_CXX)
 endif()
 if(_fuzz_ok)
   add_test(NAME fuzz.smoke
-           COMMAND sh ${CMAKE_CURRENT_LIST_DIR}/run-fuzzers.sh --runs 20000 --cxx ${RLG_FUZZ_CXX}
+           COMMAND sh ${CMAKE_CURRENT_LIST_DIR}/run-fuzzers.sh --runs 20000 --slow-runs 2000 --cxx ${RLG_FUZZ_CXX}
                    --build-dir ${CMAKE_BINARY_DIR}/fuzz)
-  set_tests_properties(fuzz.smoke PROPERTIES TIMEOUT 900
-    PASS_REGULAR_EXPRESSION "all 3 fuzz targets: no crash, no sanitizer report \\(20000 runs each\\)")
+  set_tests_properties(fuzz.smoke PROPERTIES TIMEOUT 1500
+    PASS_REGULAR_EXPRESSION "all 8 fuzz targets: no crash, no sanitizer report \\(20000 runs each, raw_capture 2000\\)")
 else()
   message(WARNING "clang++ with libFuzzer (${RLG_FUZZ_CXX}) cannot link -fsanitize=fuzzer,address,undefined: the fuzz "
                   "smoke test is not run (apt-get install clang libclang-rt-14-dev)")

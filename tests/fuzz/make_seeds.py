@@ -7,6 +7,12 @@
   corpus/candump_reader/  candump -L logs: real firmware frames (FIXTURE_DIR/classic.log and
                           fd.log from make_canlog_fixture, if given) and every line form the
                           reader knows, good and bad
+  corpus/capture_sidecar/ rlg-sim's sidecar (a 3 s paper capture) and variants at the edges
+  corpus/scenario/        the built-in scenarios (sim/scenarios), a constant-rate and a profile one, bad ones
+  corpus/records_csv/     records with their header (the golden paper records, a CAN log's with gaps
+                          and a restart), cut and disordered ones
+  corpus/calibration_json/ rlg-calib's file and variants (no a, no rate, beyond the range)
+  corpus/raw_capture/     headers for fuzz_raw_capture (synthetic dithered signals, raw codes)
 usage: make_seeds.py [FIXTURE_DIR]
 """
 import os
@@ -120,6 +126,87 @@ BAD = """vcan0 110#00
 """
 
 
+ROOT = os.path.dirname(os.path.dirname(HERE))
+
+SIDECAR = {
+    "bits": 14, "channel_names": ["ch1", "ch2"], "channels": 2, "data_file": "capture.bin",
+    "derived": {"dither_amplitude_arcsec": 173.2, "dither_peak_beat_hz": 150000.0, "fringe_arcsec": 2.4222,
+                "input_rate_deg_per_h": 7.09, "lockin_beat_rad_per_s": 282.74, "scale_factor_fringes_per_rad": 85154.9},
+    "format": "int16le-interleaved", "full_scale_v": 1.0, "justification": "right",
+    "run": {"clipped_codes": 0, "real_time_factor": 24.0, "wall_s": 0.12}, "sample_pairs": 6000000,
+    "sample_rate_hz": 2000000.0, "scenario": {"adc": {"bits": 14, "sample_rate_hz": 2000000.0},
+                                              "dither": {"frequency_hz": 359.0, "peak_beat_hz": 150000.0}},
+    "seed": 20230156, "source": "rlg-sim", "truth_files": {"crossings": "truth_crossings.csv", "periods": "truth_periods.csv"},
+}
+
+CALIBRATION = {"a": 8.691508436524513e-05, "a_q40": 95564146, "a_se": 2.774823463310174e-07, "b": 2.3487233723743935e-05,
+               "b_q40": 25824487, "b_se": 3.0055769817353344e-07, "lockin_deg_per_h": 109.04, "offset_angle_deg": 29.878,
+               "records_used": 68, "sample_rate_hz": 2000000.0, "span_s": 68.0}
+
+
+def file_seeds():
+    import json
+    d = os.path.join(HERE, "corpus", "capture_sidecar")
+    shutil.rmtree(d, ignore_errors=True)
+    write(d, "rlg_sim.json", json.dumps(SIDECAR, indent=2).encode())
+    for name, change in (("pairs_100", {"sample_pairs": 100}), ("pairs_2_62", {"sample_pairs": 2 ** 62 + 10 ** 7}),
+                         ("pairs_2_63", {"sample_pairs": 2 ** 63}), ("bits_float", {"bits": 14.5}),
+                         ("rate_string", {"sample_rate_hz": "2000000"}), ("rate_null", {"sample_rate_hz": None})):
+        j = dict(SIDECAR)
+        j.update(change)
+        write(d, name + ".json", json.dumps(j).encode())
+    d = os.path.join(HERE, "corpus", "scenario")
+    shutil.rmtree(d, ignore_errors=True)
+    for name in ("paper.json", "paper-noisy.json"):
+        with open(os.path.join(ROOT, "sim", "scenarios", name), "rb") as f:
+            write(d, name, f.read())
+    write(d, "constant.json", b'{"input": {"kind": "constant", "rate_deg_per_h": 300}, "duration_s": 2, '
+                              b'"adc": {"bits": 12, "sample_rate_hz": 1e6}, "dither": {"amplitude_arcsec": 100}}')
+    write(d, "profile.json", b'{"input": {"kind": "profile", "file": "rate.csv"}}')
+    write(d, "bad_types.json", b'{"adc": {"bits": 14.5}, "dither": {"frequency_hz": "359"}, "seed": -1}')
+    write(d, "comments.json", b'// a comment\n{"lockin": {"rate_deg_per_h": 80, /* inline */ "drift": {"phase_deg": 10}}}')
+    d = os.path.join(HERE, "corpus", "records_csv")
+    shutil.rmtree(d, ignore_errors=True)
+    head = ("# rlg-lockin records\n# source: rlg-run\n# sample_rate_hz: 2000000\n# adc_bits: 14\n"
+            "# dither_frequency_hz: 359\n# output_rate_hz: 100\n# sync: turnaround\n# interpolation: on\n"
+            "# calibration: none\n")
+    with open(os.path.join(ROOT, "tests", "golden", "paper", "rlg-run.csv")) as f:
+        golden = f.read().split("\n")
+    body = "\n".join(golden[:40]) + "\n"
+    write(d, "golden.csv", (head + body).encode())
+    write(d, "gaps_restart.csv", (head + golden[0] + "\n" + "\n".join([golden[1], golden[2], golden[6], golden[1], golden[2]])
+                                  + "\n").encode())
+    write(d, "cut.csv", (head + body.rstrip("\n")[:-3]).encode())
+    lines = golden[:12]
+    lines[5], lines[6] = lines[6], lines[5]
+    write(d, "swapped.csv", (head + "\n".join(lines) + "\n").encode())
+    write(d, "big.csv", (head + golden[0] + "\n0,1.0,1e308,1,1,1,0x0,1\n1,2.0,-1e308,2,3,1,0x0,1\n"
+                         "2,3.0,5,1e300,1,1,0x0,1\n3,4.0,5,1,-1e300,1,0x0,1\n4,5.0,5,7,1,1,0x0,1\n").encode())
+    d = os.path.join(HERE, "corpus", "calibration_json")
+    shutil.rmtree(d, ignore_errors=True)
+    for name, change in (("rlg_calib", {}), ("no_a", None), ("no_rate", "sample_rate_hz"), ("wrap", {"a_q40": 2 ** 64 - 95564146}),
+                         ("limit", {"a_q40": 2199023255, "a": 2199023255 / 2 ** 40}), ("one_mhz", {"sample_rate_hz": 1e6})):
+        j = dict(CALIBRATION)
+        if change is None:
+            j.pop("a")
+            j.pop("b")
+        elif isinstance(change, str):
+            j.pop(change)
+        else:
+            j.update(change)
+        # The first byte picks the run's sample rate (1 MHz, 2 MHz, 500 kHz, none).
+        write(d, name, b"\x01" + json.dumps(j).encode())
+    d = os.path.join(HERE, "corpus", "raw_capture")
+    shutil.rmtree(d, ignore_errors=True)
+    # bits, rate, dither (u16 le), records/s, mode (1 synthetic, 2 clipped), block sizes, length; payload.
+    for name, hdr in (("paper_like", bytes([6, 4, 0x35, 0x01, 1, 3, 5 | (2 << 3), 31])),
+                      ("slow_1mhz", bytes([6, 3, 0x96, 0x00, 2, 3, 0 | (5 << 3), 20])),
+                      ("fast_dither", bytes([4, 0, 0xC8, 0x00, 0, 3, 3 | (1 << 3), 31])),
+                      ("unclipped", bytes([6, 4, 0x35, 0x01, 1, 1, 2, 8])),
+                      ("raw_noise", bytes([8, 1, 0x64, 0x00, 0, 2, 4, 4]))):
+        write(d, name, hdr + bytes((37 * i + 11) & 0xFF for i in range(96)))
+
+
 def main():
     fixture = sys.argv[1] if len(sys.argv) > 1 else ""
     for target in ("command_parser", "node_commands"):
@@ -138,6 +225,7 @@ def main():
             with open(os.path.join(fixture, name)) as f:
                 lines = f.readlines()[:n]
             write(d, "firmware_" + name, "".join(lines).encode())
+    file_seeds()
     print("seeds written under", os.path.join(HERE, "corpus"))
 
 

@@ -3,8 +3,9 @@
 # each one for a number of executions on its seed corpus.
 #
 #   tests/fuzz/run-fuzzers.sh                 # 1,000,000 executions per target (the documented run)
-#   tests/fuzz/run-fuzzers.sh --runs 20000    # the ctest smoke run
-#   options: --runs N, --build-dir DIR (default build/fuzz), --targets "a b", --cxx clang++
+#   tests/fuzz/run-fuzzers.sh --runs 20000 --slow-runs 2000   # the ctest smoke run
+#   options: --runs N, --slow-runs N (raw_capture, a whole pipeline run per input; default --runs),
+#            --build-dir DIR (default build/fuzz), --targets "a b", --cxx clang++
 #
 # Needs clang and libFuzzer's runtime (Debian 12: clang libclang-rt-14-dev).
 # Any crash, sanitizer report or broken invariant stops that target, leaves
@@ -16,17 +17,20 @@ here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 runs=1000000
 build="$root/build/fuzz"
-targets="command_parser candump_reader node_commands"
+targets="command_parser candump_reader node_commands capture_sidecar scenario records_csv calibration_json raw_capture"
+slow_runs=
 cxx=${CXX_FUZZ:-clang++}
 while [ $# -gt 0 ]; do
   case "$1" in
     --runs) runs=$2; shift 2 ;;
+    --slow-runs) slow_runs=$2; shift 2 ;;
     --build-dir) build=$2; shift 2 ;;
     --targets) targets=$2; shift 2 ;;
     --cxx) cxx=$2; shift 2 ;;
     *) echo "run-fuzzers.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
+[ -n "$slow_runs" ] || slow_runs=$runs
 command -v "$cxx" > /dev/null || { echo "run-fuzzers.sh: $cxx not found (apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
 
 cmake -S "$here/standalone" -B "$build" -G Ninja -DCMAKE_CXX_COMPILER="$cxx" > "$build.configure.log" 2>&1 || {
@@ -44,7 +48,13 @@ for t in $targets; do
   mkdir -p "$work"
   log="$build/fuzz_$t.log"
   start=$(date +%s)
-  if "$build/fuzz_$t" -runs="$runs" -max_len=1024 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  # JSON documents and records files need room; a raw capture's payload is repeated to its length.
+  case "$t" in
+    capture_sidecar|scenario|records_csv|calibration_json) max_len=4096; n_runs=$runs ;;
+    raw_capture) max_len=1024; n_runs=$slow_runs ;;
+    *) max_len=1024; n_runs=$runs ;;
+  esac
+  if "$build/fuzz_$t" -runs="$n_runs" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
        -artifact_prefix="$build/artifacts/$t-" "$work" "$here/corpus/$t" > "$log" 2>&1; then
     done_line=$(grep -E '^Done [0-9]+ runs' "$log" | tail -1)
     execs=$(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}')
@@ -60,4 +70,8 @@ if [ "$failed" -ne 0 ]; then
   echo "$failed of $n fuzz targets failed"
   exit 1
 fi
-echo "all $n fuzz targets: no crash, no sanitizer report ($runs runs each)"
+if [ "$slow_runs" = "$runs" ]; then
+  echo "all $n fuzz targets: no crash, no sanitizer report ($runs runs each)"
+else
+  echo "all $n fuzz targets: no crash, no sanitizer report ($runs runs each, raw_capture $slow_runs)"
+fi
