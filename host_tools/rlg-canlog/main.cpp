@@ -111,7 +111,8 @@ int main(int argc, char** argv) {
   auto* o_fs = app.add_option("--sample-rate", fs, "the gyro's ADC sample rate, Hz: t_end_s = end sample / this")
                    ->capture_default_str();
   auto* o_dur = app.add_option("-d,--duration", duration, "interface: stop logging after this many seconds (default: "
-                                                          "until SIGINT / SIGTERM)");
+                                                          "until SIGINT / SIGTERM)")
+                   ->check(CLI::Range(0.0, 1e9));
   auto* o_count = app.add_option("-n,--count", count, "stop after this many records");
   app.add_option("--ack-timeout", ack_timeout, "seconds to wait for each command's ACK")->capture_default_str();
   app.add_flag("--reset", reset, "RESET: restart the gyro's pipeline from its boot configuration");

@@ -142,9 +142,11 @@ int main(int argc, char** argv) {
   app.add_option("-s,--scenario", scenario, "scenario to simulate (default paper-noisy: the paper's gyro with its "
                  "intrinsic noise)")->capture_default_str();
   app.add_option("--set", overrides, "override a scenario field");
-  app.add_option("-d,--duration", duration, "simulated seconds (3600 reproduces the paper's hour)")->capture_default_str();
+  app.add_option("-d,--duration", duration, "simulated seconds (3600 reproduces the paper's hour)")->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app.add_option("--capture", capture, "replay this capture (sidecar) instead of simulating; true values then unknown");
-  app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor for a capture without one in its sidecar");
+  app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor for a capture without one in its sidecar")
+      ->check(CLI::Range(1e-9, 1e9));
   app.add_option("-o,--out", out_dir, "output folder")->capture_default_str();
   std::string python = RLG_PYTHON;
   app.add_option("--python", python, "Python with the pinned plotting packages")->capture_default_str();

@@ -79,7 +79,9 @@ int main(int argc, char** argv) {
   app.add_option("--set", overrides, "override a scenario field, e.g. --set adc.bits=12 (repeatable)");
   app.add_option("-d,--duration", duration_s, "simulated duration in s (default: the scenario's duration_s)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--seed", seed, "random seed (default: the scenario's)")->each([&](const std::string&) { seed_given = true; });
+  app.add_option("--seed", seed, "random seed (default: the scenario's)")
+      ->check(CLI::NonNegativeNumber)  // "-1" would wrap to 2^64 - 1
+      ->each([&](const std::string&) { seed_given = true; });
   app.add_option("-o,--out", out_dir, "output folder for capture.bin, capture.json, truth_*.csv, report.json")
       ->capture_default_str();
   app.add_flag("--no-capture", no_capture, "do not write the capture and truth files (report only)");

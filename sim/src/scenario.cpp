@@ -251,6 +251,10 @@ json scenario_document(const std::string& name_or_path, std::filesystem::path* b
     source = fmt::format("built-in scenario \"{}\"", name_or_path);
     if (base_dir) *base_dir = std::filesystem::current_path();
   } else {
+    std::error_code ec;
+    if (std::filesystem::is_directory(name_or_path, ec)) {
+      throw ScenarioError(fmt::format("{}: is a folder, not a scenario file", name_or_path));
+    }
     std::ifstream in(name_or_path, std::ios::binary);
     if (!in) {
       std::string names;

@@ -43,7 +43,8 @@ if(Python3_Interpreter_FOUND)
   foreach(probe run_out_dev_full run_candump_dev_full calib_missing_folder calib_dev_full allan_dev_full
                 allan_missing_folder canlog_dev_full sim_refusal_keeps_the_capture sim_free_space_is_checked_first
                 run_refusals_keep_the_output run_late_bad_code_leaves_no_records paper_plots_failure_is_an_error
-                paper_refusal_keeps_the_folder run_options_never_wrap sidecar_sample_pairs_beyond_the_size_check
+                paper_refusal_keeps_the_folder run_options_never_wrap other_options_are_checked
+                sidecar_sample_pairs_beyond_the_size_check
                 sidecar_bits_and_types capture_is_a_folder calibration_q40_never_wraps calibration_fields_must_agree
                 calib_refuses_a_non_finite_result records_cut_in_the_last_field records_sequence_must_be_whole_and_rising
                 records_time_must_increase allan_never_joins_across_flagged_records canlog_skips_and_reports_malformed_lines

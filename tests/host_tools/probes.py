@@ -325,6 +325,25 @@ def run_options_never_wrap():
 
 
 @probe
+def other_options_are_checked():
+    # Each was taken before without a word (a negative duration meant "the default", a negative seed wrapped).
+    shutil.rmtree(w("neg"), ignore_errors=True)
+    for args, msg in [(["rlg-sim", "-d", "-5", "-o", w("neg"), "-q"], r"--duration"),
+                      (["rlg-sim", "--seed", "-1", "-d", "0.1", "-o", w("neg"), "-q"], r"--seed"),
+                      (["rlg-run", "--simulate", "paper", "-d", "-5", "-o", w("neg.csv"), "-q"], r"--duration"),
+                      (["rlg-paper", "-d", "-5", "-o", w("negp")], r"--duration"),
+                      (["rlg-paper", "-d", "70", "--arcsec-per-count", "-1", "-o", w("negp")], r"--arcsec-per-count"),
+                      (["rlg-canlog", "-i", "rlgnone0", "-d", "-5"], r"--duration"),
+                      (["rlg-calib", w("rec10.csv"), "--fs", "-2e6", "-o", w("neg.json")], r"--fs"),
+                      (["rlg-calib", w("rec10.csv"), "--fs", "1e6", "--min-span", "1", "-o", w("neg.json")],
+                       r"--fs 1000000 Hz, but .*rec10\.csv says its records were made at 2000000 Hz")]:
+        rc, o, err = run(*args)
+        check(rc != 0, f"{args}: accepted")
+        has(err + o, msg, " ".join(args))
+    check(not os.path.exists(w("neg")) and not os.path.exists(w("neg.json")), "nothing written")
+
+
+@probe
 def sidecar_sample_pairs_beyond_the_size_check():
     for value, text in [(2 ** 62 + 10 ** 7, "4611686018437387904"), (2 ** 63, "9223372036854775808"),
                         (-5, "-5")]:
@@ -357,6 +376,7 @@ def sidecar_bits_and_types():
 @probe
 def capture_is_a_folder():
     for prog, args in [("rlg-run", ["--capture", CAPTURE, "-q"]), ("rlg-paper", ["--capture", CAPTURE, "-o", w("pfold")]),
+                       ("rlg-sim", ["-s", CAPTURE, "-o", w("sfold"), "-q"]), ("rlg-run", ["--simulate", CAPTURE, "-q"]),
                        ("rlg-allan", [w("rec100.csv"), "--capture", CAPTURE]),
                        ("rlg-calib", [w("rec10.csv"), "--capture", CAPTURE, "--min-span", "1", "-o", w("fold.json")])]:
         rc, o, err = run(prog, *args)
