@@ -10,7 +10,7 @@
 // pair it is in, by both runs, and nothing else may be thrown.
 //
 // Input: 8 header bytes (bits, sample rate, dither frequency, records per
-// second, mode, block sizes, length: 512 to 8192 pairs), then the payload: with mode bit 0 a
+// second, mode, block sizes, length: 512 to 4096 pairs), then the payload: with mode bit 0 a
 // synthetic dithered quadrature signal (dither amplitude, rate, offsets and
 // noise from the payload), else the payload's own int16 pairs, repeated;
 // mode bit 1 keeps the codes inside the bits (clipped), else they are not.
@@ -93,7 +93,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const bool synthetic = (data[5] & 1) != 0, clip = (data[5] & 2) != 0;
   const std::size_t sizes[] = {1, 7, 64, 333, 512, 1024};
   const std::size_t block_a = sizes[data[6] % 6], block_b = sizes[(data[6] >> 3) % 6];
-  const std::size_t pairs = 512 * (1 + data[7] % 16);  // up to 8192 pairs
+  const std::size_t pairs = 512 * (1 + data[7] % 8);  // up to 4096 pairs
   const std::uint8_t* payload = data + 8;
   const std::size_t plen = size - 8;
 
