@@ -83,11 +83,13 @@ fw::PipelineConfig pipeline_config(const FirmwareSettings& s) {
       // enough; 2 MHz, 1 MHz and 500 kHz take 1000 records/s.
       const std::uint64_t pending = (d.fallback_lag_samples + fw::kMaxBlockSamples) / d.output_period_samples + 2;
       if (pending > static_cast<std::uint64_t>(fw::SyncLowpassState::kSnapshots)) {
+        const std::uint64_t wait = d.fallback_lag_samples + fw::kMaxBlockSamples;
         throw SettingsError(fmt::format("output rate: {} records/s is too fast for {} Hz: an output instant waits {} samples "
-                                        "({} output periods) for its turnarounds, more than the firmware's {} counter "
-                                        "snapshots cover; at most {:.6g} records/s at this sample rate and dither frequency",
-                                        s.output_rate_hz, s.sample_rate_hz, d.fallback_lag_samples + fw::kMaxBlockSamples,
-                                        pending, fw::SyncLowpassState::kSnapshots,
+                                        "({:.1f} output periods) for its turnarounds, so {} raw-counter snapshots would be "
+                                        "needed and the firmware keeps {}; at most {:.6g} records/s at this sample rate "
+                                        "and dither frequency", s.output_rate_hz, s.sample_rate_hz, wait,
+                                        static_cast<double>(wait) / d.output_period_samples, pending,
+                                        fw::SyncLowpassState::kSnapshots,
                                         s.sample_rate_hz * (fw::SyncLowpassState::kSnapshots - 2) /
                                             static_cast<double>(d.fallback_lag_samples + fw::kMaxBlockSamples)));
       }
