@@ -228,7 +228,17 @@ def test_rlg_canlog():
     wr.flush()
     # Something produced: the copy of the traffic has passed its first 8 kB buffer.
     c.wait_for(lambda: temp_size(d, "copy.log") >= 8192, "8 kB of the candump copy")
-    time.sleep(0.3)  # the rest of what was sent is read (it is waiting for more)
+    # Everything sent is read: it waits in read(2) on the FIFO for more (the kernel says so), or give it a second.
+    def waiting():
+        try:
+            with open(f"/proc/{c.p.pid}/wchan") as f:
+                return f.read().strip() == "pipe_read"
+        except OSError:
+            return False
+    t0 = time.monotonic()
+    while not waiting() and time.monotonic() - t0 < 30:
+        time.sleep(0.05)
+    time.sleep(0.1 if waiting() else 1.0)
     rc = c.signal_and_wait(signal.SIGINT)
     wr.close()
     err, txt = c.text_err(), c.text_out()
