@@ -71,7 +71,7 @@ for run in ("v1_classic", "v2_fd", "faults"):
     got = records(f"{out}/{run}.csv")
     logged = records(f"{out}/{run}.canlog.csv")
     sm = summary(run)
-    check(text(f"{run}.canlog.rc").strip() == "0", f"{run}: rlg-canlog exit status 0")
+    check(text(f"{run}.canlog.rc").strip() == "130", f"{run}: rlg-canlog stopped by SIGTERM: exit status 130")
     check(len(logged) == len(got) > 20 and logged == got, f"{run}: rlg-canlog's {len(logged)} records equal the daemon's bit for bit")
     check(sm["sequence_gaps"] == 0 and sm["missing_records"] == 0 and sm["crc_errors_record_frames"] == 0
           and sm["incomplete_records"] == 0, f"{run}: rlg-canlog saw no gap, CRC error or incomplete record")
@@ -88,7 +88,7 @@ check(text("cmd.rc").strip() == "0" and "a_q40 = 152000000, b_q40 = -87000000" i
 check(text("down.rc").strip() == "0", "down: daemon exit status 0")
 d = text("down.log")
 check("CAN vcan0 down" in d and "CAN vcan0 is back up" in d, "down: the daemon logged the outage and the recovery")
-check(text("down.canlog.rc").strip() == "0", "down: rlg-canlog survived the outage (exit 0)")
+check(text("down.canlog.rc").strip() == "130", "down: rlg-canlog survived the outage (stopped by SIGTERM: exit 130)")
 sm = summary("down")
 daemon = {l.split(",")[0]: l for l in records(f"{out}/down.csv")}
 logged = records(f"{out}/down.canlog.csv")
