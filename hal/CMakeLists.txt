@@ -16,7 +16,7 @@ add_subdirectory(adc_wire)
 add_library(rlg_hal_replay STATIC replay/capture_format.cpp replay/adc_source.cpp replay/stream_adc_source.cpp
             replay/wav_capture.cpp replay/npy_capture.cpp)
 target_include_directories(rlg_hal_replay PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/replay/include)
-target_link_libraries(rlg_hal_replay PUBLIC rlg_hal nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
+target_link_libraries(rlg_hal_replay PUBLIC rlg_hal nlohmann_json::nlohmann_json PRIVATE fmt::fmt rlg_json_fields)
 rlg_project_options(rlg_hal_replay)
 
 add_library(rlg_hal_sim INTERFACE)

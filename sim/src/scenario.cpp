@@ -37,6 +37,11 @@ class ObjectReader : public json_fields::FieldReader<ScenarioFail> {
 };
 
 std::vector<RatePoint> load_profile(const std::filesystem::path& file, const std::string& field) {
+  // A regular file only: a device or FIFO (/dev/zero) would be read without end.
+  std::error_code ec;
+  if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec)) {
+    throw ScenarioError(fmt::format("{}: rate profile \"{}\" is not a regular file", field, file.string()));
+  }
   std::ifstream in(file);
   if (!in) throw ScenarioError(fmt::format("{}: cannot open rate profile \"{}\"", field, file.string()));
   std::vector<RatePoint> pts;
@@ -246,6 +251,10 @@ json scenario_document(const std::string& name_or_path, std::filesystem::path* b
     source = fmt::format("built-in scenario \"{}\"", name_or_path);
     if (base_dir) *base_dir = std::filesystem::current_path();
   } else {
+    std::error_code ec;
+    if (std::filesystem::is_directory(name_or_path, ec)) {
+      throw ScenarioError(fmt::format("{}: is a folder, not a scenario file", name_or_path));
+    }
     std::ifstream in(name_or_path, std::ios::binary);
     if (!in) {
       std::string names;

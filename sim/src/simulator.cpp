@@ -34,6 +34,10 @@
 #include <stdexcept>
 #include <thread>
 
+#ifdef __linux__
+#include <pthread.h>
+#endif
+
 #include "kernels.hpp"
 #include "rlg/sim/fastmath.hpp"
 #include "rlg/sim/units.hpp"
@@ -97,6 +101,16 @@ struct ReadoutInput {
   std::vector<double> er, ei, qr, qi, W, Wd, pr, pi, rr, ri;
   std::vector<double> out_phase;
   std::int64_t crossings = 0;  ///< the simulator's crossing count once this chunk was integrated
+  // The truth events of this chunk, pipelined: the integration runs ahead of
+  // the samples, so its events wait here and go to the sink in the caller's
+  // thread when the chunk is read out (in sample order, never ahead of the
+  // samples a caller has: an interrupted run's truth ends with its samples).
+  struct TruthEvent {
+    bool is_period = false;
+    CrossingTruth crossing{};
+    PeriodTruth period{};
+  };
+  std::vector<TruthEvent> truth;
 };
 
 struct Simulator::Impl {
@@ -407,9 +421,12 @@ struct Simulator::Impl {
     return cp_delta[c] + std::atan2(w.im, w.re);
   }
 
+  ReadoutInput* truth_slot = nullptr;  ///< pipelined: where the chunk being integrated keeps its truth events
+
   void emit_crossing(CrossingTruth c) {
     ++integrated_crossings;
-    if (sink) sink->on_crossing(c);
+    if (truth_slot != nullptr) truth_slot->truth.push_back({.is_period = false, .crossing = c, .period = {}});
+    else if (sink) sink->on_crossing(c);
   }
 
   void on_crossing(std::size_t j1) {
@@ -499,7 +516,8 @@ struct Simulator::Impl {
     period_psi_prev = psi;
     period_dither_prev = dangle[j];
     period_input_prev = in_angle;
-    if (sink) sink->on_period(pt);
+    if (truth_slot != nullptr) truth_slot->truth.push_back({.is_period = true, .crossing = {}, .period = pt});
+    else if (sink) sink->on_period(pt);
   }
 
   void scan_events() {
@@ -589,6 +607,8 @@ struct Simulator::Impl {
 
   /// Integrate the next chunk and hand its readout input over to `in`.
   void integrate_chunk(ReadoutInput& in) {
+    truth_slot = pipelined ? &in : nullptr;
+    in.truth.clear();
     evaluate_grid();
     integrate_grid();
     unwrap_checkpoints();
@@ -660,7 +680,14 @@ struct Simulator::Impl {
       integrate_chunk(single);
       readout(single);
     } else {
-      if (!worker.joinable()) worker = std::thread([this] { worker_loop(); });
+      if (!worker.joinable()) {
+        worker = std::thread([this] {
+#ifdef __linux__
+          pthread_setname_np(pthread_self(), "sim-integrate");  // seen by top -H and tests/bench/thread_split.py
+#endif
+          worker_loop();
+        });
+      }
       {
         std::unique_lock<std::mutex> lock(mu);
         ++chunks_requested;
@@ -671,7 +698,16 @@ struct Simulator::Impl {
           caller_sleeping = false;
         }
       }
-      readout(slots[chunks_read % kSlots]);
+      ReadoutInput& in = slots[chunks_read % kSlots];
+      readout(in);
+      // The chunk's truth events, in the order the plain simulator gives them.
+      if (sink) {
+        for (const auto& e : in.truth) {
+          if (e.is_period) sink->on_period(e.period);
+          else sink->on_crossing(e.crossing);
+        }
+      }
+      in.truth.clear();
       bool wake = false;
       {
         std::lock_guard<std::mutex> lock(mu);

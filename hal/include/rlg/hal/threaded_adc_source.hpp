@@ -21,6 +21,10 @@
 #include <mutex>
 #include <span>
 #include <thread>
+
+#ifdef __linux__
+#include <pthread.h>
+#endif
 #include <vector>
 
 #include "rlg/hal/adc_source.hpp"
@@ -48,7 +52,12 @@ class ThreadedAdcSource {
       b.reads.reserve(opt_.reads_per_block);
       free_.push_back(&b);
     }
-    producer_ = std::thread([this] { produce(); });
+    producer_ = std::thread([this] {
+#ifdef __linux__
+      pthread_setname_np(pthread_self(), "adc-producer");  // seen by top -H and tests/bench/thread_split.py
+#endif
+      produce();
+    });
   }
   ~ThreadedAdcSource() {
     {
