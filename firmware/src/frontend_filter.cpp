@@ -72,7 +72,7 @@ void frontend_accumulate_window(FrontEndState& fe, const RingEntry* ring, std::u
   const std::int32_t cx = fe.cx, cy = fe.cy;
   const int sh = fe.shift;
   const auto in_range = [](std::int32_t v) { return static_cast<std::uint32_t>(v + 16384) <= 32768U; };
-  std::int64_t q0 = 0, q1 = 0, q2 = 0, q3 = 0, q4 = 0;
+  std::uint64_t q0 = 0, q1 = 0, q2 = 0, q3 = 0, q4 = 0;  // wrapping sums (frontend_moment_add)
   std::uint32_t points = 0;
   for (std::uint64_t j = first; j <= last; j += step) {
     const RingEntry& e = ring[j & kRingMask];
@@ -80,14 +80,14 @@ void frontend_accumulate_window(FrontEndState& fe, const RingEntry* ring, std::u
     const std::int32_t Y = (static_cast<std::int32_t>(e.ch2) - cy) >> sh;
     if (!in_range(X) || !in_range(Y)) continue;
     const std::int32_t X2 = X * X, Y2 = Y * Y, XY = X * Y;
-    q0 += static_cast<std::int64_t>(X2) * X2;
-    q1 += static_cast<std::int64_t>(X2) * XY;
-    q2 += static_cast<std::int64_t>(X2) * Y2;
-    q3 += static_cast<std::int64_t>(XY) * Y2;
-    q4 += static_cast<std::int64_t>(Y2) * Y2;
+    q0 += static_cast<std::uint64_t>(static_cast<std::int64_t>(X2) * X2);
+    q1 += static_cast<std::uint64_t>(static_cast<std::int64_t>(X2) * XY);
+    q2 += static_cast<std::uint64_t>(static_cast<std::int64_t>(X2) * Y2);
+    q3 += static_cast<std::uint64_t>(static_cast<std::int64_t>(XY) * Y2);
+    q4 += static_cast<std::uint64_t>(static_cast<std::int64_t>(Y2) * Y2);
     ++points;
   }
-  std::int64_t c0 = 0, c1 = 0, c2 = 0, c3 = 0, s0 = 0, s1 = 0, s2 = 0, l0 = 0, l1 = 0;
+  std::uint64_t c0 = 0, c1 = 0, c2 = 0, c3 = 0, s0 = 0, s1 = 0, s2 = 0, l0 = 0, l1 = 0;
   for (std::uint64_t j = first; j <= last; j += step) {
     const RingEntry& e = ring[j & kRingMask];
     const std::int32_t X = (static_cast<std::int32_t>(e.ch1) - cx) >> sh;
@@ -97,18 +97,18 @@ void frontend_accumulate_window(FrontEndState& fe, const RingEntry* ring, std::u
       continue;
     }
     const std::int32_t X2 = X * X, Y2 = Y * Y, XY = X * Y;
-    c0 += static_cast<std::int64_t>(X2) * X;
-    c1 += static_cast<std::int64_t>(X2) * Y;
-    c2 += static_cast<std::int64_t>(X) * Y2;
-    c3 += static_cast<std::int64_t>(Y2) * Y;
-    s0 += X2;
-    s1 += XY;
-    s2 += Y2;
-    l0 += X;
-    l1 += Y;
+    c0 += static_cast<std::uint64_t>(static_cast<std::int64_t>(X2) * X);
+    c1 += static_cast<std::uint64_t>(static_cast<std::int64_t>(X2) * Y);
+    c2 += static_cast<std::uint64_t>(static_cast<std::int64_t>(X) * Y2);
+    c3 += static_cast<std::uint64_t>(static_cast<std::int64_t>(Y2) * Y);
+    s0 += static_cast<std::uint64_t>(static_cast<std::int64_t>(X2));
+    s1 += static_cast<std::uint64_t>(static_cast<std::int64_t>(XY));
+    s2 += static_cast<std::uint64_t>(static_cast<std::int64_t>(Y2));
+    l0 += static_cast<std::uint64_t>(static_cast<std::int64_t>(X));
+    l1 += static_cast<std::uint64_t>(static_cast<std::int64_t>(Y));
   }
-  const std::int64_t sums[FrontEndState::kMoments] = {q0, q1, q2, q3, q4, c0, c1, c2, c3, s0, s1, s2, l0, l1};
-  for (int k = 0; k < FrontEndState::kMoments; ++k) fe.m[k] += sums[k];
+  const std::uint64_t sums[FrontEndState::kMoments] = {q0, q1, q2, q3, q4, c0, c1, c2, c3, s0, s1, s2, l0, l1};
+  for (int k = 0; k < FrontEndState::kMoments; ++k) frontend_moment_add(fe.m[k], sums[k]);
   fe.n_sub += points;
 }
 

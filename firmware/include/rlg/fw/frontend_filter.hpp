@@ -89,25 +89,34 @@ inline std::uint32_t frontend_status_bits(const FrontEndState& st) { return st.v
 
 void frontend_init(FrontEndState& st, int adc_bits);
 
+/// Moment sums wrap modulo 2^64 (defined behaviour, the same bits as the
+/// signed sums wherever those do not overflow): codes beyond the ADC's bits
+/// or a centre at the far rail (|X| up to 2^16) make fourth powers past
+/// 2^63, which a signed sum would make undefined. Such points carry no
+/// beat; the solve's residual test rejects what they give.
+inline void frontend_moment_add(std::int64_t& m, std::uint64_t v) {
+  m = static_cast<std::int64_t>(static_cast<std::uint64_t>(m) + v);
+}
+
 /// Add one (sub)sample to the moments.
 inline void frontend_accumulate(FrontEndState& st, std::int16_t ch1, std::int16_t ch2) {
-  const std::int64_t X = (static_cast<std::int32_t>(ch1) - st.cx) >> st.shift;
-  const std::int64_t Y = (static_cast<std::int32_t>(ch2) - st.cy) >> st.shift;
-  const std::int64_t X2 = X * X, Y2 = Y * Y, XY = X * Y;
-  st.m[0] += X2 * X2;
-  st.m[1] += X2 * XY;
-  st.m[2] += X2 * Y2;
-  st.m[3] += XY * Y2;
-  st.m[4] += Y2 * Y2;
-  st.m[5] += X2 * X;
-  st.m[6] += X2 * Y;
-  st.m[7] += X * Y2;
-  st.m[8] += Y2 * Y;
-  st.m[9] += X2;
-  st.m[10] += XY;
-  st.m[11] += Y2;
-  st.m[12] += X;
-  st.m[13] += Y;
+  const auto X = static_cast<std::uint64_t>(static_cast<std::int64_t>((static_cast<std::int32_t>(ch1) - st.cx) >> st.shift));
+  const auto Y = static_cast<std::uint64_t>(static_cast<std::int64_t>((static_cast<std::int32_t>(ch2) - st.cy) >> st.shift));
+  const std::uint64_t X2 = X * X, Y2 = Y * Y, XY = X * Y;
+  frontend_moment_add(st.m[0], X2 * X2);
+  frontend_moment_add(st.m[1], X2 * XY);
+  frontend_moment_add(st.m[2], X2 * Y2);
+  frontend_moment_add(st.m[3], XY * Y2);
+  frontend_moment_add(st.m[4], Y2 * Y2);
+  frontend_moment_add(st.m[5], X2 * X);
+  frontend_moment_add(st.m[6], X2 * Y);
+  frontend_moment_add(st.m[7], X * Y2);
+  frontend_moment_add(st.m[8], Y2 * Y);
+  frontend_moment_add(st.m[9], X2);
+  frontend_moment_add(st.m[10], XY);
+  frontend_moment_add(st.m[11], Y2);
+  frontend_moment_add(st.m[12], X);
+  frontend_moment_add(st.m[13], Y);
   ++st.n_sub;
 }
 
@@ -117,7 +126,7 @@ inline void frontend_accumulate(FrontEndState& st, std::int16_t ch1, std::int16_
 /// XY fit in 32 bits and each moment is one 32x32->64 multiply-accumulate,
 /// in two passes so the sums stay in registers; any other point goes through
 /// frontend_accumulate() itself. |v| <= 2^14 keeps the fourth powers under
-/// 2^56 and a window's sums under 2^63.
+/// 2^56; the sums wrap modulo 2^64 (frontend_moment_add), here as there.
 void frontend_accumulate_window(FrontEndState& st, const RingEntry* ring, std::uint64_t first, std::uint64_t last,
                                 std::uint64_t step);
 
