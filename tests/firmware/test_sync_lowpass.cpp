@@ -65,3 +65,31 @@ TEST(SyncLowpass, BoxcarCutsWhiteNoiseBySqrtM) {
   const double r1 = run(1), r8 = run(8);
   EXPECT_NEAR(r1 / r8, std::sqrt(8.0), 0.5);
 }
+
+// A half period's change of X beyond 512 counts (2^33 in Q.24: an input at
+// half the dither bias changes X by ~557 counts between turnarounds): the
+// interpolation's (difference x fraction) product must not overflow. The
+// old form, ((xb - xa) * f) >> 30 with f in Q.30, wrapped the int64 product
+// and put a +-1024-count glitch into the records.
+TEST(SyncLowpass, InterpolatesHalfPeriodChangesBeyond512CountsExactly) {
+  for (const double counts_per_half : {511.0, 557.25, 3000.0, -2500.5, 100000.0}) {
+    SyncLowpassState st;
+    sync_init(st, 1000, 1);
+    std::vector<SyncOutput> outs;
+    const double half = 2785.515;  // samples
+    for (int k = 0; k < 40; ++k) {
+      const double t = 123.0 + half * k;
+      const auto x = static_cast<std::int64_t>(counts_per_half * k * 16777216.0);
+      sync_add(st, SyncSample{static_cast<std::int64_t>(t * 65536.0), x, 0, 0},
+               [&](const SyncOutput& o) { outs.push_back(o); });
+    }
+    ASSERT_GE(outs.size(), 100u);
+    for (std::size_t i = 1; i < outs.size(); ++i) {
+      // A linear X: every 1000-sample record has the same increment (to the
+      // Q.30 fraction's resolution: 2^-30 of the difference at each of the two instants).
+      const double expected = counts_per_half * 1000.0 / half;
+      EXPECT_NEAR(outs[i].x_q24 / 16777216.0, expected, 1e-5 + 2.5e-9 * std::fabs(counts_per_half))
+          << counts_per_half << " counts per half period, record " << i;
+    }
+  }
+}

@@ -26,9 +26,12 @@ namespace rlg::fw {
 /// Scaling: times Q.16 samples (int64); X Q.24 counts (int64: +-5e11 counts,
 /// 1.6 years of 10^4 counts/s); Y, Z Q.16 samples. The interpolation
 /// fraction f = ((t - ta) << 30) / (tb - ta) is Q.30 with t - ta < 2^33
-/// (Q.16 of a 2^17-sample interval); (value difference) * f needs the
-/// difference below 2^33: a half period's change of X (< 2^31 at 128
-/// counts) and of acc (< 2^27) fit. The boxcar sums M <= 16 values (+4 bits).
+/// (Q.16 of a 2^17-sample interval). The interpolated value is
+/// floor(d f / 2^30) for the difference d between the two samples, taken as
+/// (d >> 30) f + (((d mod 2^30) f) >> 30): exact, and in range for any
+/// |d| < 2^62 (a plain d * f needs |d| < 2^33, 512 counts of X: an input at
+/// half the dither bias changes X by ~557 counts per half period).
+/// The boxcar sums M <= 16 values (+4 bits).
 struct SyncSample {
   samples_q16 t_q16;  ///< sample index, Q.16
   counts_q24 x_q24;   ///< dither-free angle, counts Q.24
@@ -124,6 +127,14 @@ void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out, bool res
 // --- implementation -------------------------------------------------------
 
 namespace detail {
+/// floor(d f / 2^30) for 0 <= f <= 2^30 without forming d f: d = q 2^30 + r
+/// with 0 <= r < 2^30, so d f / 2^30 = q f + r f / 2^30 and the floor falls
+/// on the second term alone (r f < 2^60).
+inline std::int64_t mul_q30(std::int64_t d, std::int64_t f) {
+  const std::int64_t q = d >> 30;
+  const std::int64_t r = d & ((std::int64_t{1} << 30) - 1);
+  return q * f + ((r * f) >> 30);
+}
 inline SyncOutput sync_emit(SyncLowpassState& st, std::uint64_t instant, std::int64_t x, std::int64_t y,
                             std::int64_t z, bool from_counter) {
   // The first synchronised record after a fallback spans the change of
@@ -205,9 +216,9 @@ void sync_add(SyncLowpassState& st, const SyncSample& raw, F&& out) {
       if (to < ta) break;
       // Linear interpolation, the same for X, Y, Z: f = (to - ta)/(tb - ta), Q.30.
       const std::int64_t f = ((to - ta) << 30) / (tb - ta);
-      const std::int64_t x = st.prev.x_q24 + (((s.x_q24 - st.prev.x_q24) * f) >> 30);
-      const std::int64_t y = st.prev.y_q16 + (((s.y_q16 - st.prev.y_q16) * f) >> 30);
-      const std::int64_t z = st.prev.z_q16 + (((s.z_q16 - st.prev.z_q16) * f) >> 30);
+      const std::int64_t x = st.prev.x_q24 + detail::mul_q30(s.x_q24 - st.prev.x_q24, f);
+      const std::int64_t y = st.prev.y_q16 + detail::mul_q30(s.y_q16 - st.prev.y_q16, f);
+      const std::int64_t z = st.prev.z_q16 + detail::mul_q30(s.z_q16 - st.prev.z_q16, f);
       out(detail::sync_emit(st, st.next_out, x, y, z, false));
       detail::sync_drop_old(st);
     }
