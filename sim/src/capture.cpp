@@ -64,7 +64,7 @@ void CaptureWriter::open_files(bool with_bin) {
   }
   crossings_ << "index,time_s,direction,psi_lock_rad,psi_dd_rad_per_s2,psi_h1_rad,psi_h2_rad,lockin_rad_per_s,"
                 "error_rad\n";
-  periods_ << "index,t_end_s,raw_fringes,dither_free_fringes,input_fringes,dither_angle_end_arcsec\n";
+  periods_ << "index,t_end_s,raw_fringes,dither_free_fringes,input_fringes,dither_angle_end_arcsec,intrinsic_fringes\n";
 }
 
 void CaptureWriter::write_samples(std::span<const std::int16_t> interleaved) {
@@ -103,8 +103,8 @@ void CaptureWriter::on_crossing(const CrossingTruth& c) {
 }
 
 void CaptureWriter::on_period(const PeriodTruth& p) {
-  periods_ << fmt::format("{},{:.9f},{:.12f},{:.12f},{:.12f},{:.9f}\n", p.index, p.t_end_s, p.raw_fringes,
-                          p.dither_free_fringes, p.input_fringes, p.dither_angle_end_arcsec);
+  periods_ << fmt::format("{},{:.9f},{:.12f},{:.12f},{:.12f},{:.9f},{:.12e}\n", p.index, p.t_end_s, p.raw_fringes,
+                          p.dither_free_fringes, p.input_fringes, p.dither_angle_end_arcsec, p.intrinsic_fringes);
 }
 
 void CaptureWriter::finish(const nlohmann::json& extra) {

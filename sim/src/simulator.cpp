@@ -148,6 +148,9 @@ struct Simulator::Impl {
   Xoshiro256pp rng_intrinsic;
   NormalZiggurat normal;
   double sigma_pair;  // intrinsic noise, rad of beat phase per pair of grid intervals
+  std::vector<double> noise_cum;     // intrinsic noise phase since the chunk's start at each grid point, rad
+  long double noise_chunk = 0.0L;    // intrinsic noise phase at the chunk's start, rad
+  long double period_noise_prev = 0.0L;
 
   // Truth bookkeeping.
   TruthSink* sink = nullptr;
@@ -176,7 +179,7 @@ struct Simulator::Impl {
         rng_intrinsic(s.seed, kStreamIntrinsic),
         period_samples(std::llround(s.truth_period_s * s.sample_rate_hz)) {
     const auto n = static_cast<std::size_t>(G + 1);
-    for (auto* v : {&theta, &dangle, &W, &Wd, &er, &ei, &qr, &qi, &pr, &pi, &rr, &ri}) v->resize(n);
+    for (auto* v : {&theta, &dangle, &W, &Wd, &er, &ei, &qr, &qi, &pr, &pi, &rr, &ri, &noise_cum}) v->resize(n);
     for (auto* v : {&ur, &ui, &vr, &vi}) v->resize(n - 1);
     for (auto* v : {&u2r, &u2i, &v2r, &v2i}) v->resize(n / 2);
     noise1.resize(kSamplesPerChunk);
@@ -319,6 +322,8 @@ struct Simulator::Impl {
     rr[0] = r.re;
     ri[0] = r.im;
     const bool noisy = sigma_pair > 0.0;
+    double noise = 0.0;  // the rotations so far in this chunk (the truth's intrinsic_fringes)
+    noise_cum[0] = 0.0;
     for (int k = 0; k < pairs; ++k) {
       const auto a = static_cast<std::size_t>(k);
       const Cplx u{u2r[a], u2i[a]};
@@ -331,8 +336,14 @@ struct Simulator::Impl {
       r = rn;
       // White rate noise: an exact rotation of z by the increment of the
       // two intervals (variance 2 sigma^2 per pair).
-      if (noisy) p = mul(p, small_rotation(sigma_pair * normal(rng_intrinsic)));
       const auto e = 2 * a + 2;
+      if (noisy) {
+        const double step = sigma_pair * normal(rng_intrinsic);
+        p = mul(p, small_rotation(step));
+        noise += step;
+      }
+      noise_cum[e - 1] = noise_cum[e - 2];  // the odd point follows from the even one before it
+      noise_cum[e] = noise;
       pr[e] = p.re;
       pi[e] = p.im;
       rr[e] = r.re;
@@ -462,6 +473,9 @@ struct Simulator::Impl {
     pt.dither_free_fringes = pt.raw_fringes - K * (dangle[j] - period_dither_prev);
     pt.input_fringes = static_cast<double>(static_cast<long double>(K) * (in_angle - period_input_prev));
     pt.dither_angle_end_arcsec = dangle[j] / kRadPerArcsec;
+    const long double noise = noise_chunk + static_cast<long double>(noise_cum[j]);
+    pt.intrinsic_fringes = static_cast<double>((noise - period_noise_prev) / static_cast<long double>(kTwoPi));
+    period_noise_prev = noise;
     period_psi_prev = psi;
     period_dither_prev = dangle[j];
     period_input_prev = in_angle;
@@ -556,6 +570,7 @@ struct Simulator::Impl {
     // Advance: the state at grid G becomes the next reference, renormalised.
     delta_ref = cp_delta.back();
     z_ref = cp_z.back();
+    noise_chunk += static_cast<long double>(noise_cum[static_cast<std::size_t>(G)]);
     g0 += G;
     out_pos = 0;
     out_len = static_cast<std::size_t>(kSamplesPerChunk);

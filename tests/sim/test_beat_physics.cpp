@@ -362,3 +362,33 @@ TEST(Readout, AdcClipsAtItsRailsAndCountsIt) {
   EXPECT_EQ(ch2_rail, 0);
   EXPECT_EQ(sim.stats().clipped_samples, at_top + at_bottom);
 }
+
+// The truth's intrinsic_fringes is the intrinsic noise's own phase: without
+// lock-in it is all the case angle holds besides the input (to the
+// integration's rounding), and its increments have the white rate noise's
+// variance D T per period (D = (2 pi K ARW)^2).
+TEST(BeatPhysics, TruthIntrinsicFringesIsTheIntrinsicNoisePhase) {
+  Scenario s = load_scenario("paper-noisy");
+  s.duration_s = 4;
+  s.truth_period_s = 0.01;
+  s.lockin_deg_per_h = 0;
+  s.sample_rate_hz = 500e3;
+  s.dither_peak_beat_hz = 100e3;
+  s.ch1.noise_v_rms = s.ch2.noise_v_rms = 0;
+  const TruthCollector truth = run(s);
+  ASSERT_GT(truth.periods.size(), 300u);
+  const double D = std::pow(derive(s).intrinsic_beat_rad_per_rt_s, 2);
+  double worst = 0, ss = 0;
+  for (const auto& p : truth.periods) {
+    worst = std::max(worst, std::fabs(p.dither_free_fringes - p.input_fringes - p.intrinsic_fringes));
+    ss += p.intrinsic_fringes * p.intrinsic_fringes;
+  }
+  const double rms = std::sqrt(ss / static_cast<double>(truth.periods.size()));
+  const double expected = std::sqrt(D * s.truth_period_s) / kTwoPi;
+  EXPECT_LT(worst, 1e-3 * expected) << "fringes";
+  EXPECT_NEAR(rms / expected, 1.0, 0.12);
+  // Without intrinsic noise the field is zero.
+  s.intrinsic_arw_deg_per_rt_h = 0;
+  s.duration_s = 0.5;
+  for (const auto& p : run(s).periods) ASSERT_EQ(p.intrinsic_fringes, 0.0);
+}

@@ -51,6 +51,10 @@ struct PeriodTruth {
   double dither_free_fringes;  ///< increment of psi/2pi - K theta_d (the case angle)
   double input_fringes;        ///< K * increment of the input angle
   double dither_angle_end_arcsec;  ///< theta_d at the period's end
+  /// Increment of the intrinsic (white rate) noise's beat phase / 2 pi: with
+  /// input_fringes the truth floor, input plus intrinsic noise, exactly
+  /// (dither_free_fringes also holds the lock-in errors).
+  double intrinsic_fringes;
 };
 
 /// Receives truth as it is produced. Crossings arrive when the rate peak
