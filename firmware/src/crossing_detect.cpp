@@ -134,6 +134,7 @@ void crossing_detect_init(CrossingDetectState& st, std::int32_t hysteresis_count
   trigger_init(st.trigger, hysteresis_counts);
   st.half_period_nominal = half_period_nominal;
   st.half_period_q16 = static_cast<samples_q16>(half_period_nominal) << 16;
+  st.half_period_q32 = static_cast<std::int64_t>(half_period_nominal) << 32;
 }
 
 void trigger_block(CrossingDetectState& st, const RingEntry* ring, std::uint64_t first, std::uint32_t pairs,

@@ -37,9 +37,11 @@ counts_q24 counter_phase(const PipelineState& st, std::uint64_t n) {
 /// Stages 3, 4 and 6 for one turnaround window: the crossing analysis, acc1
 /// and acc2, the sync sample, the dither timing.
 void step_analyse(PipelineState& st, const PendingWindow& p) {
+  const CrossingWindow w{p.centre, p.direction, st.detect.half_period_q16, st.detect.turn_offset_q16,
+                         st.detect.last_dd_q48};
   const CrossingResult r =
-      crossing_analyse(st.weights, st.ring, kRingMask, p.centre, st.counter.count_x4, st.fe.corr,
-                       st.detect.half_period_q16, p.direction, st.cfg.interpolation, st.scratch);
+      crossing_analyse(st.tables, st.ring, kRingMask, w, st.counter.count_x4, st.fe.corr, st.cfg.interpolation,
+                       st.scratch);
   if (!r.valid) {
     record_flag(st.records, p.centre, status_bits::kCrossingRejected);
     return;
@@ -51,7 +53,10 @@ void step_analyse(PipelineState& st, const PendingWindow& p) {
   record_count_crossing(st.records, static_cast<std::uint64_t>(r.t0_q16 >> 16));
   auto out = [&st](const SyncOutput& o) { step_record(st, o); };
   if (st.cfg.sync == SyncMethod::Turnaround) {
-    sync_add(st.sync, sync_turnaround_sample(r.t0_q16, r.dither_free_q32, acc1_before, acc2_before, r.p1_q16, r.p2_q16),
+    // The dither-free phase is the fit's linear part at the centre sample: the sync sample's instant.
+    sync_add(st.sync,
+             sync_turnaround_sample(static_cast<samples_q16>(r.centre << 16), r.dither_free_q32, acc1_before,
+                                    acc2_before, r.p1_q16, r.p2_q16),
              out);
   } else if (st.detect.t0_count > 0) {
     const std::uint64_t n = sync_midway_sample(st.detect.last_t0_q16, r.t0_q16);
@@ -61,6 +66,7 @@ void step_analyse(PipelineState& st, const PendingWindow& p) {
     }
   }
   dither_timing_update(st.detect, r.t0_q16);
+  st.detect.last_dd_q48 = r.dd_q48 < 0 ? -r.dd_q48 : r.dd_q48;
 }
 
 /// Stage 1 and the analyses: the windows whose samples are in teach the
@@ -71,11 +77,11 @@ void step_analyse(PipelineState& st, const PendingWindow& p) {
 /// block; at start-up (no correction yet) at once, and never later than the
 /// block after it fell due.
 void step_crossings(PipelineState& st) {
-  const std::uint64_t W = st.d.window_half_width;
+  const std::uint64_t W = st.d.frontend_half_width;
   const std::uint64_t moment_step = W >= 64 ? W / 64 : 1;
   const bool solve_was_due = st.fe.n_acc >= FrontEndState::kSolveEvery;
   bool analysed = false;
-  crossing_detect_take_ready(st.detect, st.n_next, st.d.window_half_width,
+  crossing_detect_take_ready(st.detect, st.n_next, st.d.window_reach,
                              [&](const PendingWindow& p, bool in_ring) {
                                if (!in_ring) return;
                                frontend_accumulate_window(st.fe, st.ring, p.centre - W / 2, p.centre + W / 2,
@@ -119,7 +125,7 @@ Status pipeline_reset(PipelineState& st, const PipelineConfig& cfg) {
   st.cfg = cfg;
   st.d = d;
   for (auto& e : st.ring) e = RingEntry{0, 0, 0};
-  crossing_fit_init(st.weights, d.window_half_width);
+  (void)crossing_error_init(st.tables, d.window_half_width, d.window_stride, d.window_margin, cfg.adc_bits);
   frontend_init(st.fe, cfg.adc_bits);
   crossing_detect_init(st.detect, cfg.hysteresis_counts, d.half_period_samples_nominal);
   accumulators_init(st.acc);

@@ -11,7 +11,7 @@ const char* status_text(Status s) {
     case Status::OutputRateOutOfRange: return "output_rate_millihz out of range [1, 1000000] (0.001 Hz to 1 kHz)";
     case Status::OutputPeriodNotWhole: return "sample_rate_hz * 1000 / output_rate_millihz is not a whole number of samples";
     case Status::AdcBitsOutOfRange: return "adc_bits out of range [8, 16]";
-    case Status::WindowOutOfRange: return "window_half_width out of range [16, 1024] samples, or the window does not fit a half cycle";
+    case Status::WindowOutOfRange: return "window_half_width out of range [16, 1528] samples, or the window does not fit a quarter of the dither half cycle or the ring";
     case Status::HysteresisOutOfRange: return "hysteresis_counts out of range [4, 64]";
     case Status::BlockTooLong: return "block longer than kMaxBlockSamples";
     case Status::BoxcarOutOfRange: return "sync_boxcar out of range [1, 16], or longer than an output period";
@@ -35,12 +35,27 @@ Status validate(const PipelineConfig& cfg, DerivedConfig& out) {
   const std::uint64_t period = num / cfg.output_rate_millihz;
   if (period > 0xFFFFFFFFULL) return Status::OutputRateOutOfRange;
   if (cfg.adc_bits < 8 || cfg.adc_bits > 16) return Status::AdcBitsOutOfRange;
+  // The turnaround fit's window: the +-45 deg of dither phase (a quarter of
+  // the half period) less 8 us, every 4th sample from 1 MHz up.
+  const std::uint32_t margin = static_cast<std::uint32_t>((std::uint64_t{cfg.sample_rate_hz} * 8U + 999'999U) / 1'000'000U);
   std::uint32_t w = cfg.window_half_width;
-  if (w == 0) w = static_cast<std::uint32_t>((std::uint64_t{cfg.sample_rate_hz} * 160U + 500'000U) / 1'000'000U);
-  if (w < 16 || w > 1024 || 4 * std::uint64_t{w} > half || 2 * w + 1 > kRingSamples / 2) return Status::WindowOutOfRange;
+  if (w == 0) w = half / 4 > margin ? static_cast<std::uint32_t>(half / 4) - margin : 0;
+  std::uint32_t stride = cfg.sample_rate_hz >= 1'000'000 ? 4 : (cfg.sample_rate_hz >= 500'000 ? 2 : 1);
+  while (w / stride > 256) ++stride;
+  w -= w % stride;
+  // The ring must still hold a window's first sample a block after its last
+  // one arrived: 2 (T + 16) + one block <= 4096 samples.
+  if (w < 16 || w > 1528 || w / stride < 16 || 4 * std::uint64_t{w} > half) return Status::WindowOutOfRange;
+  const std::uint32_t fe_w = static_cast<std::uint32_t>((std::uint64_t{cfg.sample_rate_hz} * 160U + 500'000U) / 1'000'000U);
+  const std::uint32_t reach = w + 16 > fe_w / 2 + 1 ? w + 16 : fe_w / 2 + 1;
+  if (2 * std::uint64_t{reach} + kMaxBlockSamples > kRingSamples) return Status::WindowOutOfRange;
   if (cfg.hysteresis_counts < 4 || cfg.hysteresis_counts > 64) return Status::HysteresisOutOfRange;
   out.output_period_samples = static_cast<std::uint32_t>(period);
   out.window_half_width = w;
+  out.window_stride = stride;
+  out.window_margin = margin;
+  out.window_reach = reach;
+  out.frontend_half_width = fe_w;
   out.half_period_samples_nominal = static_cast<std::uint32_t>(half);
   if (cfg.sync_boxcar < 1 || cfg.sync_boxcar > 16 || (cfg.sync_boxcar > 1 && cfg.sync_boxcar * half > period)) {
     return Status::BoxcarOutOfRange;
@@ -54,7 +69,7 @@ Status validate(const PipelineConfig& cfg, DerivedConfig& out) {
   }
   out.code_max = (1 << (cfg.adc_bits - 1)) - 1;
   out.code_min = -(1 << (cfg.adc_bits - 1));
-  out.fallback_lag_samples = 4ULL * half + (std::uint64_t{out.boxcar} + 1) * half + 2ULL * w + kMaxBlockSamples;
+  out.fallback_lag_samples = 4ULL * half + (std::uint64_t{out.boxcar} + 1) * half + 2ULL * reach + kMaxBlockSamples;
   return Status::Ok;
 }
 

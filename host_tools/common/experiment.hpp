@@ -21,7 +21,7 @@ struct FirmwareOptions {
   double output_rate_hz = 1.0;   ///< records per second
   fw::SyncMethod sync = fw::SyncMethod::Turnaround;
   int boxcar = 1;                ///< sync low-pass length, turnarounds
-  int window_half_width = 0;     ///< crossing window half width, samples (0 = 160 us worth)
+  int window_half_width = 0;     ///< turnaround fit's half width, samples (0 = 340 us worth at 359 Hz)
   bool interpolation = true;     ///< sub-count phase interpolation
 };
 

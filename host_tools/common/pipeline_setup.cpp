@@ -44,7 +44,7 @@ fw::PipelineConfig pipeline_config(const FirmwareSettings& s) {
   check_range("output_rate_hz", "output rate", s.output_rate_hz, 0.001, 1000, "records/s");
   check_whole("boxcar", "boxcar", s.boxcar, 1, 16, "turnarounds");
   if (s.window_half_width != 0) {
-    check_whole("window_half_width", "window half width", s.window_half_width, 16, 1024, "samples");
+    check_whole("window_half_width", "window half width", s.window_half_width, 16, 1528, "samples");
   }
   check_whole("hysteresis_counts", "hysteresis", s.hysteresis_counts, 4, 64, "counts");
   fw::PipelineConfig c;
@@ -83,10 +83,11 @@ fw::PipelineConfig pipeline_config(const FirmwareSettings& s) {
       throw SettingsError("dither_frequency_hz", fmt::format("dither frequency: {} Hz leaves fewer than 200 samples per dither half cycle at {} Hz",
                                       s.dither_frequency_hz, s.sample_rate_hz));
     case fw::Status::WindowOutOfRange: {
-      const double w = s.window_half_width != 0 ? s.window_half_width : std::round(s.sample_rate_hz * 160e-6);
-      throw SettingsError("window_half_width", fmt::format("window half width: {} samples{} is outside [16, 1024] or longer than a quarter of "
-                                      "the dither half cycle ({:.0f} samples)", w,
-                                      s.window_half_width != 0 ? "" : " (160 us at this sample rate)",
+      const double w = s.window_half_width != 0 ? s.window_half_width
+                                                : std::floor(s.sample_rate_hz / (8 * s.dither_frequency_hz) - 8e-6 * s.sample_rate_hz);
+      throw SettingsError("window_half_width", fmt::format("window half width: {} samples{} is outside [16, 1528], has fewer than 16 "
+                                      "points per side, or is longer than a quarter of the dither half cycle ({:.0f} samples)", w,
+                                      s.window_half_width != 0 ? "" : " (+-45 deg of dither phase less 8 us at this sample rate)",
                                       s.sample_rate_hz / (2 * s.dither_frequency_hz)));
     }
     case fw::Status::BoxcarOutOfRange:

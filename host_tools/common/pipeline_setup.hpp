@@ -35,7 +35,7 @@ struct FirmwareSettings {
   double output_rate_hz = 1;          ///< records per second, [0.001, 1000]; fs / rate whole samples
   fw::SyncMethod sync = fw::SyncMethod::Turnaround;
   int boxcar = 1;                     ///< turnarounds, [1, 16]
-  int window_half_width = 0;          ///< samples, 0 = 160 us worth, else [16, 1024]
+  int window_half_width = 0;          ///< turnaround fit's half width, samples; 0 = +-45 deg of dither phase less 8 us (340 us at 359 Hz), else [16, 1528]
   int hysteresis_counts = 8;          ///< [4, 64]
   bool interpolation = true;
   std::optional<CalibrationFileValues> compensation;  ///< a, b of eq. 6 (rlg-calib's file)

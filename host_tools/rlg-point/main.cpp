@@ -86,7 +86,7 @@ Point parse_point(const json& j) {
     r.number("output_rate_hz", p.firmware.output_rate_hz, 0.001, 1000, "records/s");
     r.choice("sync", p.firmware.sync, {{"turnaround", rlg::fw::SyncMethod::Turnaround}, {"midway", rlg::fw::SyncMethod::MidwayPhase}});
     r.integer("boxcar", p.firmware.boxcar, 1, 16, "turnarounds");
-    r.integer("window_half_width", p.firmware.window_half_width, 0, 1024, "samples (0 = 160 us worth)");
+    r.integer("window_half_width", p.firmware.window_half_width, 0, 1528, "samples (0 = 340 us worth at 359 Hz)");
     r.boolean("interpolation", p.firmware.interpolation);
     r.finish();
   }

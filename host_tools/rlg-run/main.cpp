@@ -162,7 +162,7 @@ int main(int argc, char** argv) {
   app.add_option("--sync", sync, "dither removal: turnaround (default, exact for any noise injection) or midway")
       ->check(CLI::IsMember({"turnaround", "midway"}));
   app.add_option("--boxcar", boxcar, "sync low-pass: boxcar over this many turnarounds [1, 16]")->capture_default_str();
-  app.add_option("--window", window, "crossing window half width, samples (default 160 us worth)");
+  app.add_option("--window", window, "turnaround fit's half width, samples (default: +-45 deg of dither phase less 8 us, 340 us at 359 Hz)");
   app.add_option("--calibration", calibration, "calibration file from rlg-calib: the records then carry G = X - a Y - b Z");
   std::uint32_t estimate_window = 0, estimate_slices = 8;
   app.add_option("--estimate", estimate_window,

@@ -14,7 +14,12 @@ TEST(Config, DefaultsAreValidAndDerive) {
   DerivedConfig d{};
   ASSERT_EQ(validate(c, d), Status::Ok);
   EXPECT_EQ(d.output_period_samples, 2'000'000u);
-  EXPECT_EQ(d.window_half_width, 320u);
+  // The turnaround fit: the +-45 deg of dither phase (2786 / 4 = 696 samples) less 8 us, every 4th sample.
+  EXPECT_EQ(d.window_half_width, 680u);
+  EXPECT_EQ(d.window_stride, 4u);
+  EXPECT_EQ(d.window_margin, 16u);
+  EXPECT_EQ(d.window_reach, 696u);
+  EXPECT_EQ(d.frontend_half_width, 320u);  // the front end's moments: 160 us as before
   EXPECT_EQ(d.half_period_samples_nominal, 2786u);  // 2 MHz / 718 Hz
   EXPECT_EQ(d.code_max, 8191);
   EXPECT_EQ(d.code_min, -8192);

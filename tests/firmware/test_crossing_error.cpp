@@ -38,103 +38,186 @@ FrontEndCorrection ideal() {
   return c;
 }
 
+/// The tables for T = 680, stride 4 (the 2 MHz default), the 14-bit ADC.
+std::unique_ptr<CrossingTables> tables(std::uint32_t T = 680, std::uint32_t s = 4, std::uint32_t margin = 16) {
+  auto tb = std::make_unique<CrossingTables>();
+  EXPECT_TRUE(crossing_error_init(*tb, T, s, margin, 16));
+  return tb;
+}
+
+CrossingWindow window(std::uint64_t centre, int dir, double half_period, double dd_prev = 0) {
+  return CrossingWindow{centre, dir, std::llround(half_period * 65536.0), 0,
+                        std::llround(dd_prev / kTwoPi * 281474976710656.0)};
+}
+
 }  // namespace
 
+// A harmonic dither turnaround is the model itself: the dither-free phase is
+// psi_c to the quantisation's 1e-5 rad (the degree-6 polynomial the unit had
+// was 2e-3 off here), psi'' to 1e-6, the instant to 0.01 sample.
 TEST(CrossingError, RecoversInstantCurvaturePhaseAndDitherFreeAngle) {
-  auto fw = std::make_unique<CrossingFitWeights>();
-  crossing_fit_init(*fw, 256);
-  std::vector<std::int32_t> scratch(CrossingFitWeights::kMaxPoints);
+  const auto tb = tables();
+  std::vector<std::int32_t> scratch(2 * CrossingTables::kMaxJ + 1);
   const double half_period = 2785.5;  // samples
   const double w = M_PI / half_period;
-  for (double frac : {0.0, 0.3, -0.45}) {
+  int n = 0;
+  for (double frac : {0.0, 0.3, -0.45, 1.2}) {
     for (double D : {+418.0, -418.0}) {
-      const double n0 = 2000 + frac;
-      Scene sc(n0, D, w, 1234.567);
-      const auto r = crossing_analyse(*fw, sc.ring.data(), kMask, 2003, 4 * 1234.567 / kTwoPi * 0 + sc.ring[2003].count_lo,
-                                      ideal(), std::llround(half_period * 65536.0), D > 0 ? -1 : +1, true, scratch.data());
-      ASSERT_TRUE(r.valid);
-      EXPECT_EQ(r.direction, D > 0 ? -1 : +1);
-      EXPECT_NEAR(r.t0_q16 / 65536.0, n0, 0.01) << "samples";
-      // psi'' = -D w^2 rad/sample^2; curvature_q24 is fringes per u^2, u = samples/256.
-      const double psi_dd = r.curvature_q24 / 16777216.0 * kTwoPi / (256.0 * 256.0);
-      EXPECT_NEAR(psi_dd / (-D * w * w), 1.0, 2e-5);
-      const double phase = r.phase_q32 / 4294967296.0 * kTwoPi;
-      EXPECT_NEAR(phase, 1234.567 + D, 1e-4) << "rad";
-      // Dither-free: the dither's centre.
-      EXPECT_NEAR(r.dither_free_q32 / 4294967296.0 * kTwoPi, 1234.567, 2e-3) << "rad";
-      // S = sqrt(2 pi / |psi''|) in samples, and the eq. 5 terms.
-      const double S = std::sqrt(kTwoPi / std::fabs(D * w * w));
-      EXPECT_NEAR(r.s_q16 / 65536.0 / S, 1.0, 2e-5);
-      const double sh1 = std::sin(1234.567 + D), sh2 = std::cos(1234.567 + D);
-      const double p1 = D > 0 ? S * sh1 : S * sh2;
-      const double p2 = D > 0 ? S * sh2 : -S * sh1;
-      EXPECT_NEAR(r.p1_q16 / 65536.0, p1, 2e-3);
-      EXPECT_NEAR(r.p2_q16 / 65536.0, p2, 2e-3);
-    }
-  }
-}
-
-TEST(CrossingError, RefusesAWindowWithoutATurnaround) {
-  auto fw = std::make_unique<CrossingFitWeights>();
-  crossing_fit_init(*fw, 256);
-  std::vector<std::int32_t> scratch(CrossingFitWeights::kMaxPoints);
-  Scene sc(2000, 0.0, 0.001, 1.0, 0.3);  // a plain ramp: no extreme
-  const auto r = crossing_analyse(*fw, sc.ring.data(), kMask, 2000, sc.ring[2000].count_lo, ideal(),
-                                  std::llround(2785.5 * 65536.0), 0, true, scratch.data());
-  EXPECT_FALSE(r.valid);
-}
-
-// The analysis kernel (the fit folded about the centre, 32-bit correction
-// products) against its plain reference form: the same result, field for
-// field, for maxima and minima at several window widths and sub-sample
-// offsets, with offsets beyond the fast correction's range (2^30 in Q.8) and
-// a window whose phase runs beyond the fold's +-64 fringes.
-TEST(CrossingError, KernelEqualsTheReferenceBitForBit) {
-  auto fw = std::make_unique<CrossingFitWeights>();
-  std::vector<std::int32_t> s1(CrossingFitWeights::kMaxPoints), s2(CrossingFitWeights::kMaxPoints);
-  const double half_period = 2785.5;
-  const double w = M_PI / half_period;
-  int compared = 0, valid = 0;
-  for (const std::uint32_t W : {64U, 127U, 256U, 320U}) {
-    crossing_fit_init(*fw, W);
-    for (double frac : {0.0, 0.3, -0.45, 3.7}) {
-      for (double D : {+418.0, -418.0, +40.0, -3000.0}) {
-        for (int corr_kind = 0; corr_kind < 3; ++corr_kind) {
-          const double n0 = 2000 + frac;
-          Scene sc(n0, D, w, 1234.567, D == -3000.0 ? 0.9 : 0.0);
-          FrontEndCorrection c = ideal();
-          if (corr_kind == 1) {
-            c.off1_q8 = 37 * 256 + 11;
-            c.off2_q8 = -12 * 256;
-            c.tan_q30 = 1 << 22;
-          }
-          if (corr_kind == 2) c.off1_q8 = (1 << 30) + 5;  // beyond the 32-bit path's range
-          for (int dir : {0, -1, +1}) {
-            const auto a = crossing_analyse(*fw, sc.ring.data(), kMask, 2003, sc.ring[2003].count_lo, c,
-                                            std::llround(half_period * 65536.0), dir, true, s1.data());
-            const auto b = crossing_analyse_ref(*fw, sc.ring.data(), kMask, 2003, sc.ring[2003].count_lo, c,
-                                                std::llround(half_period * 65536.0), dir, true, s2.data());
-            SCOPED_TRACE(::testing::Message() << "W " << W << ", offset " << frac << ", D " << D << ", correction "
-                                              << corr_kind << ", direction " << dir);
-            ASSERT_EQ(a.valid, b.valid);
-            ++compared;
-            if (!a.valid) continue;
-            ++valid;
-            EXPECT_EQ(a.t0_q16, b.t0_q16);
-            EXPECT_EQ(a.direction, b.direction);
-            EXPECT_EQ(a.curvature_q24, b.curvature_q24);
-            EXPECT_EQ(a.s_q16, b.s_q16);
-            EXPECT_EQ(a.sin_h1_q30, b.sin_h1_q30);
-            EXPECT_EQ(a.sin_h2_q30, b.sin_h2_q30);
-            EXPECT_EQ(a.phase_q32, b.phase_q32);
-            EXPECT_EQ(a.dither_free_q32, b.dither_free_q32);
-            EXPECT_EQ(a.p1_q16, b.p1_q16);
-            EXPECT_EQ(a.p2_q16, b.p2_q16);
-          }
-        }
+      for (double dd_prev : {0.0, std::fabs(D) * w * w}) {
+        const double n0 = 2000 + frac;
+        Scene sc(n0, D, w, 1234.567);
+        const auto r = crossing_analyse(*tb, sc.ring.data(), kMask, window(2003, D > 0 ? -1 : +1, half_period, dd_prev),
+                                        sc.ring[2003].count_lo, ideal(), true, scratch.data());
+        SCOPED_TRACE(::testing::Message() << "offset " << frac << ", D " << D << ", previous psi'' " << dd_prev);
+        ASSERT_TRUE(r.valid);
+        ++n;
+        EXPECT_EQ(r.direction, D > 0 ? -1 : +1);
+        // Without a previous turnaround the window is half the widest (no unwrap prediction).
+        EXPECT_EQ(r.half_width, dd_prev > 0 ? 680U : 320U);  // the widest level within J / 2 = 85: 80 points
+        EXPECT_NEAR(r.t0_q16 / 65536.0, n0, 0.01) << "samples";
+        const double psi_dd = r.dd_q48 / 281474976710656.0 * kTwoPi;
+        EXPECT_NEAR(psi_dd / (-D * w * w), 1.0, dd_prev > 0 ? 1e-6 : 1e-5);
+        const double phase = r.phase_q32 / 4294967296.0 * kTwoPi;
+        EXPECT_NEAR(phase, 1234.567 + D, 1e-4) << "rad";
+        // Dither-free: the dither's centre, at the centre sample (within 8 samples of the trigger's).
+        EXPECT_NEAR(r.dither_free_q32 / 4294967296.0 * kTwoPi, 1234.567, dd_prev > 0 ? 5e-5 : 5e-4) << "rad";
+        EXPECT_LE(r.centre > 2003 ? r.centre - 2003 : 2003 - r.centre, 8U);
+        EXPECT_LE(std::fabs(static_cast<double>(r.centre) - n0), 1.0) << "the refined centre";
+        // S = sqrt(2 pi / |psi''|) in samples, and the eq. 5 terms.
+        const double S = std::sqrt(kTwoPi / std::fabs(D * w * w));
+        EXPECT_NEAR(r.s_q16 / 65536.0 / S, 1.0, 1e-5);
+        const double sh1 = std::sin(1234.567 + D), sh2 = std::cos(1234.567 + D);
+        const double p1 = D > 0 ? S * sh1 : S * sh2;
+        const double p2 = D > 0 ? S * sh2 : -S * sh1;
+        EXPECT_NEAR(r.p1_q16 / 65536.0, p1, 2e-3);
+        EXPECT_NEAR(r.p2_q16 / 65536.0, p2, 2e-3);
       }
     }
   }
-  EXPECT_EQ(compared, 4 * 4 * 4 * 3 * 3);
-  EXPECT_GT(valid, compared / 3);
+  EXPECT_EQ(n, 16);
+}
+
+// The dither-free phase depends on w: c0 = phi(0) - B moves by 2 B dw / w.
+// A half period 1e-5 off moves it by 2 x 418 x 1e-5 rad: the estimator uses
+// the measured half period, not the nominal one.
+TEST(CrossingError, DitherFreePhaseFollowsTheHalfPeriodAsTheModelSays) {
+  const auto tb = tables();
+  std::vector<std::int32_t> scratch(2 * CrossingTables::kMaxJ + 1);
+  const double H = 2785.5, w = M_PI / H, D = 418.0;
+  Scene sc(2000, D, w, 1234.567);
+  const auto at = [&](double h) {
+    const auto r = crossing_analyse(*tb, sc.ring.data(), kMask, window(2000, -1, h, D * w * w), sc.ring[2000].count_lo,
+                                    ideal(), true, scratch.data());
+    EXPECT_TRUE(r.valid);
+    return r.dither_free_q32 / 4294967296.0 * kTwoPi;
+  };
+  const double d = at(H * (1 + 1e-5)) - at(H);
+  // B (the cosine's coefficient) is +D for a maximum; H larger: w smaller: c0 = phi(0) - B and B ~ curvature / w^2 grows.
+  EXPECT_NEAR(d, -2 * D * 1e-5, 0.1 * 2 * D * 1e-5);
+}
+
+TEST(CrossingError, RefusesAWindowWithoutATurnaround) {
+  const auto tb = tables();
+  std::vector<std::int32_t> scratch(2 * CrossingTables::kMaxJ + 1);
+  Scene sc(2000, 0.0, 0.001, 1.0, 0.3);  // a plain ramp: no extreme
+  const auto r = crossing_analyse(*tb, sc.ring.data(), kMask, window(2000, 0, 2785.5), sc.ring[2000].count_lo, ideal(),
+                                  true, scratch.data());
+  EXPECT_FALSE(r.valid);
+}
+
+TEST(CrossingError, TablesRefuseSizesOutOfRange) {
+  CrossingTables tb;
+  EXPECT_FALSE(crossing_error_init(tb, 680, 3, 16, 14));   // T not a multiple of the stride
+  EXPECT_FALSE(crossing_error_init(tb, 1028, 4, 16, 14));  // 257 points per side
+  EXPECT_FALSE(crossing_error_init(tb, 680, 0, 16, 14));
+  EXPECT_FALSE(crossing_error_init(tb, 680, 4, 16, 17));
+  EXPECT_TRUE(crossing_error_init(tb, 1024, 4, 16, 14));
+  EXPECT_EQ(tb.levels, 31U);  // 16, 24, ..., 248, 256
+  EXPECT_EQ(tb.level[tb.levels - 1].J, 256U);
+}
+
+// The analysis kernel (the fold about the centre in three register passes,
+// the 32-bit correction products) against its plain reference form (the
+// saturating correction on every point, the seven dot products over the
+// unfolded window): the same result, field for field. Fold lengths J = 1, 3,
+// 8, 11 (the loops' tails), 16, 85, 170, 256 at strides 1, 2, 4; random
+// turnaround offsets, phases, amplitudes and input rates (seeded); the edge
+// inputs: offsets beyond the fast correction's range (2^30 in Q.8), codes at
+// full scale (clipped), a quadrature and gains at the limit of the 32-bit
+// path, a phase beyond the fold's +-64 fringes, a zero half period, and a
+// window that shrinks for a turnaround far off the dither extreme.
+TEST(CrossingError, KernelEqualsTheReferenceBitForBit) {
+  std::vector<std::int32_t> s1(2 * CrossingTables::kMaxJ + 1), s2(2 * CrossingTables::kMaxJ + 1);
+  std::uint64_t seed = 0x9E3779B97F4A7C15ULL;
+  const auto rnd = [&seed]() {  // uniform in [0, 1)
+    seed ^= seed << 13;
+    seed ^= seed >> 7;
+    seed ^= seed << 17;
+    return static_cast<double>(seed >> 11) / 9007199254740992.0;
+  };
+  int compared = 0, valid = 0;
+  struct Size {
+    std::uint32_t J, s;
+  };
+  for (const Size z : {Size{1, 4}, Size{3, 4}, Size{8, 2}, Size{11, 1}, Size{16, 4}, Size{85, 4}, Size{170, 4},
+                       Size{170, 2}, Size{256, 4}, Size{256, 1}}) {
+    CrossingTables tb;
+    ASSERT_TRUE(crossing_error_init(tb, z.J * z.s, z.s, 16, 16));
+    const double T = z.J * z.s;
+    for (int trial = 0; trial < 24; ++trial) {
+      const double H = 4 * T + 20 + 3000 * rnd();
+      const double w = M_PI / H;
+      double D = (rnd() < 0.5 ? -1 : 1) * (40 + 600 * rnd());
+      const double frac = 6 * rnd() - 3;
+      const double rate = trial % 5 == 4 ? 0.9 : (trial % 7 == 3 ? 0.02 * rnd() : 0.0);
+      if (trial == 5) D = -3000;  // the phase runs beyond the fold's range
+      Scene sc(2000 + frac, D, w, 100 * rnd(), rate);
+      FrontEndCorrection c = ideal();
+      const int kind = trial % 6;
+      if (kind == 1) {
+        c.off1_q8 = 37 * 256 + 11;
+        c.off2_q8 = -12 * 256;
+        c.tan_q30 = 1 << 22;
+      }
+      if (kind == 2) c.off1_q8 = (1 << 30) + 5;  // beyond the 32-bit path's range
+      if (kind == 3) {
+        c.gain1 = c.gain2 = (std::int32_t{1} << 30);  // amplitudes of a few codes: every code saturates the Q.28 range
+        c.sec_q30 = (1 << 30) + (1 << 29);
+        c.tan_q30 = -(1 << 29) - 7;
+      }
+      if (kind == 4) {
+        for (auto& e : sc.ring) e.ch1 = e.ch1 > 29000 ? 32767 : (e.ch1 < -29000 ? -32768 : e.ch1);  // clipped at full scale
+      }
+      const double hp = trial == 7 ? 0.0 : H * (1 + 1e-4 * (rnd() - 0.5));
+      const double dd_prev = trial % 3 == 0 ? 0.0 : std::fabs(D) * w * w * (1 + 0.01 * (rnd() - 0.5));
+      for (int dir : {0, -1, +1}) {
+        CrossingWindow win = window(2003, dir, hp, dd_prev);
+        if (trial % 4 == 1) win.turn_offset_q16 = std::llround((T / 4 + 40 * rnd()) * 65536.0);  // a shrunk window
+        const auto a = crossing_analyse(tb, sc.ring.data(), kMask, win, sc.ring[2003].count_lo, c, trial % 8 != 6,
+                                        s1.data());
+        const auto b = crossing_analyse_ref(tb, sc.ring.data(), kMask, win, sc.ring[2003].count_lo, c, trial % 8 != 6,
+                                            s2.data());
+        SCOPED_TRACE(::testing::Message() << "J " << z.J << ", stride " << z.s << ", trial " << trial << ", direction "
+                                          << dir);
+        ASSERT_EQ(a.valid, b.valid);
+        ++compared;
+        if (!a.valid) continue;
+        ++valid;
+        EXPECT_EQ(a.t0_q16, b.t0_q16);
+        EXPECT_EQ(a.centre, b.centre);
+        EXPECT_EQ(a.half_width, b.half_width);
+        EXPECT_EQ(a.direction, b.direction);
+        EXPECT_EQ(a.dd_q48, b.dd_q48);
+        EXPECT_EQ(a.s_q16, b.s_q16);
+        EXPECT_EQ(a.sin_h1_q30, b.sin_h1_q30);
+        EXPECT_EQ(a.sin_h2_q30, b.sin_h2_q30);
+        EXPECT_EQ(a.phase_q32, b.phase_q32);
+        EXPECT_EQ(a.dither_free_q32, b.dither_free_q32);
+        EXPECT_EQ(a.p1_q16, b.p1_q16);
+        EXPECT_EQ(a.p2_q16, b.p2_q16);
+      }
+    }
+  }
+  EXPECT_EQ(compared, 10 * 24 * 3);
+  EXPECT_GT(valid, compared / 4);
 }

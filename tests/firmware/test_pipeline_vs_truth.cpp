@@ -79,12 +79,11 @@ TEST_P(PipelineVsTruth, CrossingsPsiDdPhaseXYZ) {
   }
   EXPECT_EQ(late_missed, 0u) << v.name;
 
-  const double W = 160e-6 * s.sample_rate_hz;
   double st = 0, sdd = 0, sph = 0, mph = 0;
   for (const auto& x : m) {
     const double t = x.fw->t0_q16 / 65536.0 / h.fs;
     st += std::pow((t - x.truth->time_s) * h.fs, 2);
-    const double dd = kTwoPi * (x.fw->curvature_q24 / 16777216.0) / (W * W) * h.fs * h.fs;
+    const double dd = kTwoPi * (static_cast<double>(x.fw->dd_q48) / 281474976710656.0) * h.fs * h.fs;
     sdd += std::pow(dd / x.truth->psi_dd_rad_per_s2 - 1.0, 2);
     mph += std::remainder(x.fw->phase_q32 / 4294967296.0 * kTwoPi - x.truth->psi_h1_rad, kTwoPi);
     EXPECT_EQ(x.fw->direction, x.truth->direction);

@@ -201,25 +201,12 @@ double var_walk(const LinearEstimate& e) {
   return total;
 }
 
-/// The firmware's degree-6 estimate of the dither-free phase at the window centre.
-LinearEstimate firmware_estimate(std::uint32_t W, double half_period_samples) {
-  auto fw = std::make_unique<fw::CrossingFitWeights>();
-  fw::crossing_fit_init(*fw, W);
-  const double f = std::pow(half_period_samples / (kPi * W), 2);
-  LinearEstimate e;
-  for (std::uint32_t i = 0; i < fw->points; ++i) {
-    e.n.push_back(static_cast<int>(i * fw->stride) - static_cast<int>(W));
-    e.L.push_back(fw->w[0][i] / std::ldexp(1.0, fw->shift[0]) + 2.0 * f * fw->w[2][i] / std::ldexp(1.0, fw->shift[2]));
-  }
-  return e;
-}
-
 /// Least-squares c0 of c0 + c1 n + B cos(w n) + D sin(w n) on n = -T..T (the
 /// dither-free phase at the centre). Even and odd parts separate on a
 /// symmetric grid; c0 comes from the even pair {1, 1 - cos(w n)}.
-LinearEstimate harmonic_estimate(int T, double w) {
+LinearEstimate harmonic_estimate(int T, double w, int step = 1) {
   double s00 = 0, s01 = 0, s11 = 0;
-  for (int n = -T; n <= T; ++n) {
+  for (int n = -T; n <= T; n += step) {
     const double g = 1 - std::cos(w * n);
     s00 += 1;
     s01 += g;
@@ -228,7 +215,7 @@ LinearEstimate harmonic_estimate(int T, double w) {
   const double det = s00 * s11 - s01 * s01;
   // phi = alpha + beta g: alpha = c0 + B, beta = -B, so c0 = alpha + beta.
   LinearEstimate e;
-  for (int n = -T; n <= T; ++n) {
+  for (int n = -T; n <= T; n += step) {
     const double g = 1 - std::cos(w * n);
     const double la = (s11 - s01 * g) / det;
     const double lb = (-s01 + s00 * g) / det;
@@ -247,7 +234,7 @@ struct NoiseModel {
   double fw_g = 0, lim_g = 0;
 };
 
-NoiseModel noise_model(const sim::Scenario& s, const sim::Derived& d, std::uint32_t W) {
+NoiseModel noise_model(const sim::Scenario& s, const sim::Derived& d, std::uint32_t W, std::uint32_t stride) {
   NoiseModel m;
   const double lsb = 2.0 * s.adc_full_scale_v / std::ldexp(1.0, s.adc_bits);
   const double v1 = s.ch1.noise_v_rms * s.ch1.noise_v_rms + lsb * lsb / 12;
@@ -257,7 +244,8 @@ NoiseModel noise_model(const sim::Scenario& s, const sim::Derived& d, std::uint3
   const double fs = s.sample_rate_hz;
   const double H = fs / (2 * s.dither_frequency_hz);
   const double count_per_rad = 2 / kPi;
-  const auto fwe = firmware_estimate(W, H);
+  // The firmware's estimate: the same model on its own grid (every stride-th sample of +-W).
+  const auto fwe = harmonic_estimate(static_cast<int>(W), kPi / H, static_cast<int>(stride));
   const auto lim = harmonic_estimate(static_cast<int>(std::lround(340e-6 * fs)), kPi / H);
   m.fw_turn_white = std::sqrt(var_white(fwe)) * m.s_rad * count_per_rad;
   m.fw_turn_walk = std::sqrt(var_walk(fwe) * m.d_rad2_per_s / fs) * count_per_rad;
@@ -522,22 +510,24 @@ Result analyse(const Run& run, const std::string& variant, const std::string& mo
   // Per turnaround.
   Stats t0, dd, df, dfc, dfw, dfp, dfmax, dfmin, dfw_max, dfw_min, pe;
   std::vector<double> df_err(run.crossings.size(), NAN);
-  const double W2 = static_cast<double>(W) * W;
   for (std::size_t i = 0; i < run.crossings.size(); ++i) {
     const sim::CrossingTruth* tr = truth_of[i];
     if (tr == nullptr || tr->time_s < 1.0) continue;
     const auto& x = run.crossings[i];
     const double t_fw = x.r.t0_q16 / 65536.0 / fs;
-    const double dd_fw = kTwoPi * (x.r.curvature_q24 / 16777216.0) / W2 * fs * fs;  // rad/s^2
+    const double dd_fw = kTwoPi * (static_cast<double>(x.r.dd_q48) / 281474976710656.0) * fs * fs;  // rad/s^2
     const double phase_fw = x.r.phase_q32 / 4294967296.0 * kTwoPi;
     const double free_fw = x.r.dither_free_q32 / 4294967296.0 * kTwoPi;
-    const double corr_fw = free_fw - phase_fw;  // psi''_fw / w_fw^2
+    // The dither-free phase is at the window's centre sample, the phase at t0.
+    const double t_c = static_cast<double>(x.r.centre) / fs;
+    const double corr_fw = free_fw - phase_fw - w_in * (t_c - t_fw);  // psi''_fw / w_fw^2
     const double dt = t_fw - tr->time_s;
+    const double dt_c = t_c - tr->time_s;
     const double e_phase = std::remainder(phase_fw - tr->psi_h1_rad - w_in * dt, kTwoPi);
     const double e_curv = (dd_fw - tr->psi_dd_rad_per_s2) / (wd * wd);
     const double e_w = corr_fw - dd_fw / (wd * wd);
     const double e_total =
-        std::remainder(free_fw - (tr->psi_h1_rad + tr->psi_dd_rad_per_s2 / (wd * wd) + w_in * dt), kTwoPi);
+        std::remainder(free_fw - (tr->psi_h1_rad + tr->psi_dd_rad_per_s2 / (wd * wd) + w_in * dt_c), kTwoPi);
     t0.add(dt * fs);
     dd.add(dd_fw / tr->psi_dd_rad_per_s2 - 1);
     const double cpr = 2 / kPi;
@@ -696,11 +686,11 @@ Result analyse(const Run& run, const std::string& variant, const std::string& mo
   res.x_all = xa.rms();
   res.n_all = ga.n;
   res.g_mean_all = ga.mean();
-  res.noise = noise_model(s, run.derived, W);
+  res.noise = noise_model(s, run.derived, W, run.st->d.window_stride);
 
   if (!dump_dir.empty()) {
     std::ofstream cs(dump_dir + "/crossings.csv");
-    cs << "index,t0_q16,direction,curvature_q24,s_q16,sin_h1_q30,sin_h2_q30,phase_q32,dither_free_q32,p1_q16,p2_q16,"
+    cs << "index,t0_q16,direction,dd_q48,s_q16,sin_h1_q30,sin_h2_q30,phase_q32,dither_free_q32,p1_q16,p2_q16,"
           "half_period_q16,count_centre,truth_time_s,truth_direction,truth_psi_dd,truth_psi_h1,truth_psi_h2,"
           "truth_psi_lock,truth_lockin,truth_error_rad,df_error_counts\n";
     char line[1024];
@@ -708,7 +698,7 @@ Result analyse(const Run& run, const std::string& variant, const std::string& mo
       const auto& x = run.crossings[i];
       const sim::CrossingTruth* tr = truth_of[i];
       std::snprintf(line, sizeof line, "%zu,%lld,%d,%lld,%lld,%d,%d,%lld,%lld,%lld,%lld,%lld,%lld,", i,
-                    static_cast<long long>(x.r.t0_q16), x.r.direction, static_cast<long long>(x.r.curvature_q24),
+                    static_cast<long long>(x.r.t0_q16), x.r.direction, static_cast<long long>(x.r.dd_q48),
                     static_cast<long long>(x.r.s_q16), x.r.sin_h1_q30, x.r.sin_h2_q30,
                     static_cast<long long>(x.r.phase_q32), static_cast<long long>(x.r.dither_free_q32),
                     static_cast<long long>(x.r.p1_q16), static_cast<long long>(x.r.p2_q16),

@@ -12,9 +12,10 @@
 //
 // The unit also keeps what follows from the turnarounds' timing: the windows
 // waiting for their samples, the dither half period measured from the
-// analysed turnarounds (the dither-free phase needs w_d), and the watchdog
-// that says when turnarounds stopped coming (the dither stopped, or the
-// input exceeds the dither bias).
+// analysed turnarounds (the harmonic fit needs w_d to 1e-7), the
+// turnarounds' offset from the dither extremes (the fit's window shrinks
+// with it), and the watchdog that says when turnarounds stopped coming (the
+// dither stopped, or the input exceeds the dither bias).
 //
 // Block kernel and reference (the CMSIS-DSP triple):
 //   crossing_detect_init()   the state;
@@ -63,6 +64,10 @@ struct CrossingDetectState {
   samples_q16 last2_t0_q16 = 0;         ///< the one before
   std::uint32_t t0_count = 0;           ///< turnarounds analysed (saturates at 2)
   samples_q16 half_period_q16 = 0;      ///< measured dither half period (IIR), samples Q.16
+  std::int64_t half_period_q32 = 0;     ///< the same in the IIR's own precision, samples Q.32
+  std::uint32_t half_period_updates = 0;///< IIR updates so far (the gear; saturates at 2^16)
+  samples_q16 turn_offset_q16 = 0;      ///< the turnarounds' offset from the dither extremes (IIR), samples Q.16
+  std::int64_t last_dd_q48 = 0;         ///< |phi''| of the last analysed turnaround, fringes / sample^2 Q.48 (the unwrap's prediction)
   std::uint32_t half_period_nominal = 0;///< fs / (2 f_d), samples
 };
 
@@ -94,19 +99,19 @@ void trigger_block(CrossingDetectState& st, const RingEntry* ring, std::uint64_t
 void trigger_block_ref(CrossingDetectState& st, const RingEntry* ring, std::uint64_t first, std::uint32_t pairs,
                        std::int64_t count_base);
 
-/// Take the windows whose samples (and W more on either side, for
-/// re-centring) are in: calls `ready(window, analysable)` for each pending
-/// window with centre + 2W < n_next, in order, and keeps the others;
-/// `analysable` is false when part of the window left the ring or precedes
-/// the stream.
+/// Take the windows whose samples are in, `reach` samples on either side of
+/// the centre (the analysis window and the room its centre may move):
+/// calls `ready(window, analysable)` for each pending window with
+/// centre + reach < n_next, in order, and keeps the others; `analysable` is
+/// false when part of the window left the ring or precedes the stream.
 template <typename F>
-void crossing_detect_take_ready(CrossingDetectState& st, std::uint64_t n_next, std::uint32_t half_width, F&& ready) {
-  const std::uint64_t W = half_width;
+void crossing_detect_take_ready(CrossingDetectState& st, std::uint64_t n_next, std::uint32_t reach, F&& ready) {
+  const std::uint64_t R = reach;
   std::uint32_t kept = 0;
   for (std::uint32_t k = 0; k < st.n_pending; ++k) {
     const PendingWindow p = st.pending[k];
-    if (p.centre + 2 * W < n_next) {
-      ready(p, p.centre >= 2 * W && p.centre + kRingSamples > n_next + 2 * W);
+    if (p.centre + R < n_next) {
+      ready(p, p.centre >= R && p.centre + kRingSamples > n_next + R);
     } else {
       st.pending[kept++] = p;
     }
@@ -119,8 +124,14 @@ inline void crossing_detect_drop_pending(CrossingDetectState& st) { st.n_pending
 
 /// An analysed turnaround's zero-rate instant: updates the measured dither
 /// half period from whole periods (turnaround k to k-2, immune to the
-/// alternating spacing a large input rate gives; IIR with gain 1/32, only
-/// within a factor 2 of nominal) and the turnaround history.
+/// alternating spacing a large input rate gives), the turnarounds' offset
+/// from the dither extremes (half the alternation of consecutive spacings)
+/// and the turnaround history. The half period's IIR is gear-shifted: gain
+/// 2^-k with 2^k <= updates + 1 (about a running mean of the measurements)
+/// down to 1/1024 (1.4 s at 718 turnarounds/s), in Q.32 so its truncation
+/// does not bias it; a spacing is taken within a factor 2 of nominal, and
+/// once the gain is 1/16 or less within 1/16 of the estimate (a missed
+/// turnaround's 1.5 half periods are not). The offset's IIR has gain 1/16.
 inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16);
 
 /// The turnaround watchdog at the end of a block that ends before sample
@@ -133,10 +144,26 @@ inline std::uint32_t turnaround_watchdog(const CrossingDetectState& st, std::uin
 // --- implementation (inline: once per block or per crossing) ----------------
 
 inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16) {
+  const samples_q16 h = st.half_period_q16;
+  if (st.t0_count >= 1) {
+    const samples_q16 dev = t0_q16 - st.last_t0_q16 - h;  // +-2 offset, alternating
+    const samples_q16 adev = dev < 0 ? -dev : dev;
+    if (adev < 3 * (h / 4)) st.turn_offset_q16 += (adev / 2 - st.turn_offset_q16) >> 4;  // not a missed turnaround
+  }
   if (st.t0_count >= 2) {
     const samples_q16 half = (t0_q16 - st.last2_t0_q16) / 2;
     const samples_q16 nominal = static_cast<samples_q16>(st.half_period_nominal) << 16;
-    if (half > nominal / 2 && half < nominal * 2) st.half_period_q16 += (half - st.half_period_q16) >> 5;
+    const std::uint32_t m = st.half_period_updates + 1;
+    int k = 0;
+    while (k < 10 && (2U << k) <= m) ++k;
+    const samples_q16 d = half - h;
+    const bool plausible = half > nominal / 2 && half < nominal * 2 && (k < 4 || (d < h / 16 && d > -h / 16));
+    if (plausible) {
+      const std::int64_t half_q32 = ((t0_q16 - st.last2_t0_q16) << 15);
+      st.half_period_q32 = k == 0 ? half_q32 : st.half_period_q32 + ((half_q32 - st.half_period_q32) >> k);
+      st.half_period_q16 = (st.half_period_q32 + (1 << 15)) >> 16;
+      if (st.half_period_updates < (1U << 16)) ++st.half_period_updates;
+    }
   }
   st.last2_t0_q16 = st.last_t0_q16;
   st.last_t0_q16 = t0_q16;

@@ -1,22 +1,48 @@
 // Stage 3 of Fig. 1: the per-crossing error terms.
 //
-// On a window of 2W+1 samples around a turnaround the corrected phase
-// psi_H1(t) is fitted by least squares with a polynomial of degree 6 in
-// u = (i - centre)/W (integer weights precomputed at start-up, so the fit is
-// seven dot products; degree 6 because a harmonic dither's u^6 term would
-// otherwise bias the curvature by 1e-5, 4 mrad of dither-free angle). From
-// the fit:
-//   - the zero-rate instant t0 (vertex, Newton on the derivative),
-//   - psi'' there (the curvature), and S = sqrt(2 pi / |psi''|) in samples,
-//   - the photodiode values sin psi_H1 and sin psi_H2 = cos psi_H1 there,
-//   - the P1 and P2 terms of eq. 5 with the sign convention the simulator's
-//     stationary-phase test proved: a phase maximum (psi'' < 0) is the
-//     paper's "+" crossing. With a = W_L sin(beta + pi/4),
+// Around each turnaround the corrected phase psi_H1 of every s-th sample of a
+// window of +-T samples is fitted by least squares with the known-frequency
+// harmonic model
+//     phi(n) = c0 + c1 n + B cos(w n) + D sin(w n),   w = pi / H,
+// H the measured dither half period (tests/firmware/study/DESIGN.md: four
+// unknowns instead of a polynomial's seven, on a window as long as the dither
+// stays harmonic: the +-45 deg of dither phase around the turnaround where
+// noise injection leaves the amplitude alone, less 8 us; +-340 us at 359 Hz).
+// The window is centred on the trigger's extreme-count run refined on every
+// sample, and folded about its centre: the even part is projected on u^0,
+// u^2, u^4, u^6, u^8 and the odd part on u, u^3 (u = n / T), seven integer dot
+// products with weights that do not depend on w (start-up tables). Per
+// crossing a 2x2 solve in int64 fixed point (cos(w n) - 1 by its Taylor series to
+// u^8, the Gram sums from the integer weights' own moments, so the fit is the
+// exact least squares of the basis they represent) gives:
+//   - the dither-free phase at the centre sample: c0, the model's linear part
+//     (no psi''/w^2 product; the sync sample is (centre, c0));
+//   - B, and psi'' at the vertex, S = sqrt(2 pi / |psi''|) in samples;
+//   - the vertex n0 (the model's derivative zero), t0 = centre + n0;
+//   - psi_H1 at t0, the photodiode values sin psi_H1 and sin psi_H2 = cos psi_H1
+//     there, and the eq. 5 P1/P2 terms with the sign convention the
+//     simulator's stationary-phase test proved: a phase maximum (psi'' < 0)
+//     is the paper's "+" crossing. With a = W_L sin(beta + pi/4),
 //     b = W_L cos(beta + pi/4), the crossing errors of a cycle are a P1 + b P2.
-//   - the dither-free phase at t0: a harmonic dither at its extreme has angle
-//     -psi''/w_d^2, so phi_free = phi(t0) + psi''/w_d^2.
-// The lock-in step of the crossing itself is odd about t0 to first order, so
-// it leaves the even fit terms (curvature, value at t0) alone.
+// The crossing's own lock-in step is odd about t0 to first order, so with the
+// window centred on t0 it stays out of the even part (B and c0); c0 holds
+// half of the step, as the sampled accumulators hold half the crossing's P
+// terms (sync_lowpass.hpp).
+//
+// Near the dither bias the zero-rate instant moves off the dither extreme by
+// delta (the turnarounds' spacing alternates by 2 delta), and the window
+// shrinks to stay within the +-45 deg: +-(H/4 - delta - 8 us), in steps of 8
+// points per side (each step has its Gram sums precomputed). Below 16 points
+// per side the crossing is rejected.
+//
+// The unit's parts (the CMSIS-DSP triple):
+//   crossing_error_init()   the start-up tables;
+//   crossing_analyse()      the kernel the pipeline runs: the code correction
+//                           in 32-bit products when no value can saturate, the
+//                           fold and the projections in three register passes;
+//   crossing_analyse_ref()  the plain form: the saturating correction on every
+//                           point and the dot products over the whole window.
+// The same result, bit for bit (tests/firmware/test_crossing_error.cpp).
 #pragma once
 
 #include <cstdint>
@@ -27,72 +53,113 @@
 
 namespace rlg::fw {
 
-/// Least-squares weights of the polynomial fit: a_k = (sum_i w[k][i] phi_i) >> shift[k].
-struct CrossingFitWeights {
-  static constexpr int kTerms = 7;  ///< u^0 .. u^6
-  static constexpr std::uint32_t kMaxPoints = 2 * 1024 + 1;
-  std::int32_t w[kTerms][kMaxPoints];
-  int shift[kTerms];
-  std::uint32_t half_width;
-  std::uint32_t stride;   ///< the fit uses every stride-th sample of the window (2 for W >= 128)
-  std::uint32_t points;   ///< 2 W / stride + 1
+/// Start-up tables of the harmonic fit.
+struct CrossingTables {
+  static constexpr std::uint32_t kMaxJ = 256;       ///< folded points per side
+  static constexpr std::uint32_t kLevelStep = 8;    ///< the window shrinks in steps of 8 points per side
+  static constexpr std::uint32_t kMinJ = 16;        ///< the smallest window analysed, points per side
+  static constexpr std::uint32_t kMaxLevels = kMaxJ / kLevelStep + 1;
+  /// One window size: its Gram sums over n = -J s .. J s as polynomials in
+  /// k2 = (w T)^2, from the integer weights' own moments (the full table's u).
+  struct Level {
+    std::uint32_t J;      ///< points per side
+    std::uint32_t n;      ///< points, 2 J + 1
+    std::int64_t sg[4];   ///< sum_n g = sum_k sg[k-1] k2^k (k = 1..4), g = cos(w n) - 1; Q.40
+    std::int64_t sgg[7];  ///< sum_n g^2 = sum_m sgg[m-2] k2^m (m = 2..8); Q.40
+    std::int64_t oinv[3]; ///< inverse Gram of the odd basis {u, u^3}: (0,0), (0,1), (1,1); Q.oinv_shift
+    int oinv_shift;       ///< the largest entry below 2^62 (a small window's odd Gram is ill-conditioned in u)
+  };
+  std::uint32_t half_width;   ///< T, samples: the widest window (a multiple of the stride)
+  std::uint32_t stride;       ///< s: every s-th sample
+  std::uint32_t J;            ///< T / s
+  std::uint32_t margin;       ///< samples kept between a window and the noise-injection zone (8 us)
+  std::uint32_t levels;       ///< window sizes in `level` (the last is J)
+  std::int32_t code_limit;    ///< 2^(bits - 1): the largest code magnitude
+  std::int32_t uv[kMaxJ][6];  ///< per j = 1..J: u^2, u^4, u^6, u^8, u, u^3 in Q.24 (u = j / J)
+  Level level[kMaxLevels];
 };
 
-/// Fills the weights for a window of 2W+1 points (start-up only; uses double).
-void crossing_fit_init(CrossingFitWeights& fw, std::uint32_t half_width);
+/// The tables for half width `half_width` T and stride s (T % s == 0,
+/// 1 <= T / s <= kMaxJ), `margin` samples (8 us) and ADC bits [8, 16]; false
+/// when the sizes are out of range. Start-up only (double arithmetic).
+bool crossing_error_init(CrossingTables& tb, std::uint32_t half_width, std::uint32_t stride, std::uint32_t margin,
+                         int adc_bits);
+
+/// What one analysis needs besides the ring.
+struct CrossingWindow {
+  std::uint64_t centre;          ///< the trigger's centre: the middle of the extreme count's run (every 4th sample)
+  int direction;                 ///< expected: +1 phase minimum, -1 phase maximum, 0 either
+  samples_q16 half_period_q16;   ///< measured dither half period H
+  samples_q16 turn_offset_q16;   ///< the turnarounds' offset from the dither extreme (half their alternation), samples
+  std::int64_t dd_prev_q48;      ///< |phi''| of the previous turnaround, fringes / sample^2 Q.48 (0: none yet)
+};
 
 struct CrossingResult {
-  samples_q16 t0_q16;             ///< zero-rate instant, sample index Q.16
+  samples_q16 t0_q16;             ///< zero-rate instant (the model's vertex), sample index Q.16
+  std::uint64_t centre;           ///< the window's centre sample: the instant of the dither-free phase
+  std::uint32_t half_width;       ///< the window analysed, samples either side of the centre
   int direction;                  ///< +1 phase minimum (psi'' > 0), -1 phase maximum
-  fringes_q24 curvature_q24;      ///< d2 phi/du2 at t0, fringes Q.24 (u = samples / W)
+  std::int64_t dd_q48;            ///< phi'' = psi'' / (2 pi) at t0, fringes / sample^2, Q.48
   samples_q16 s_q16;              ///< sqrt(2 pi / |psi''|) in samples, Q.16
   q30_t sin_h1_q30;               ///< sin psi_H1 at t0
   q30_t sin_h2_q30;               ///< sin psi_H2 = cos psi_H1 at t0
   fringes_q32 phase_q32;          ///< psi_H1(t0) in fringes, Q.32 (absolute, counter-anchored)
-  fringes_q32 dither_free_q32;    ///< phase_q32 + psi''/w_d^2 in fringes, Q.32
+  fringes_q32 dither_free_q32;    ///< c0: the dither-free phase at the centre sample, fringes Q.32
   samples_q16 p1_q16;             ///< this crossing's contribution to acc1 (samples, Q.16)
   samples_q16 p2_q16;             ///< and to acc2
   bool valid;
 };
 
-/// Scaling and overflow (W <= 1024, 14-bit codes, |phase excursion| < 128 fringes):
-/// - window phases: int32 Q.24 fringes, unwrapped in an int64 Q.32 sum (no
-///   rounding accumulates); the fit uses phases relative to the centre.
-/// - weights: int32 scaled so the largest |w_k| < 2^22 (shift[k] bits);
-///   w * phase < 2^22 * 2^31, summed over <= 2049 points: < 2^64 worst case,
-///   < 2^56 for the +-4 fringes a turnaround window spans. a_k: Q.24 fringes.
-/// - vertex u: Q.30 in [-1, 1]; products a_k * u < 2^56.
-/// - t0: Q.16 samples (int64: 2^47 samples, 2.2 years at 2 MHz).
-/// - S = W * 2^44 / sqrt(curvature_q24 * 2^32): Q.16 samples, < 2^26.
-/// - P terms: S_q16 * sin_q30 >> 30, Q.16 samples (|P| < 2^26 per crossing).
-/// - dither-free term: (H_q16 << 20) / W is Q.36 (< 2^50 for H < 2^14
-///   samples), * 2^17 / (pi in Q.29) gives Q.24, squared >> 24 stays Q.24
-///   (< 2^36), times the curvature (< 2^28) >> 16 adds Q.32 fringes.
-/// Truncating shifts round towards minus infinity; all of it is integer.
+/// Scaling and overflow (T <= 1024, J <= 256):
+/// - the code correction in Q.28 (frontend_apply's arithmetic with two bits
+///   of headroom; the atan2 needs only the ratio): x = ((code 256 - off) gain)
+///   >> 18, c = (y sec + x tan) >> 30, saturated to int32 in the plain form;
+///   the kernel's 32-bit form is taken when no code of the ADC can saturate
+///   (|code - offset| < 4 amplitudes, sec + |tan| < 2: checked per window).
+/// - phases: binary angles, unwrapped in an int64 Q.32 sum against the step
+///   the previous turnaround's |psi''| predicts (stride 4 at 1 MHz moves the
+///   phase 2.9 rad between points at the window's ends), stored as int32 Q.24
+///   fringes from the first point; every |phi - phi(centre)| must stay below
+///   2^30 (64 fringes; a window spans ~20), else the crossing is rejected.
+/// - fold: e_j = phi(+j) + phi(-j) - 2 phi(0), d_j = phi(+j) - phi(-j): int32.
+/// - weights int32 Q.24 (<= 2^24): products < 2^55, J terms: sums < 2^63.
+/// - the solve in int64 Q formats (no floating point per crossing): k2 and
+///   the Gram sums Q.40, the right-hand sides, B, alpha, the odd terms Q.32
+///   fringes, the vertex u = n0 / T Q.32; products wider than 64 bits through
+///   a 128-bit emulation (mul_shr), quotients by chunked long division
+///   (div_shl); host and target execute the same integer operations.
+/// - t0 Q.16 samples (int64); c0 and psi_H1(t0) as Q.32 fringes on the centre
+///   sample's counter-anchored phase.
 ///
-/// Analyse the window centred on sample `centre` (its entries, and W more on
-/// either side for re-centring, must be in the ring). `count_now` (the x4
-/// count of the newest sample) restores the full counts from the ring's low
-/// 32 bits. `half_period_q16` is the measured dither half period (samples,
-/// Q.16). `interpolation` false: phase from the counter only (quarter
-/// fringes). `scratch` holds kMaxPoints int32.
-///
-/// The kernel: the fit folded about the window's centre (the even terms'
-/// weights are even, the odd terms' odd) with two terms per pass of 32x32->64
-/// multiply-accumulates, and the front-end correction with 32-bit products;
-/// each falls back to the plain form when its range does not hold.
-CrossingResult crossing_analyse(const CrossingFitWeights& fw, const RingEntry* ring, std::uint32_t ring_mask,
-                                std::uint64_t centre, std::int64_t count_now, const FrontEndCorrection& corr,
-                                samples_q16 half_period_q16, int expected_direction, bool interpolation,
-                                std::int32_t* scratch);
+/// Analyse the turnaround of window `w` (the ring must hold its centre +-
+/// (T + 8) samples: the refined centre stays within 8 samples of the
+/// trigger's). `count_now` (the x4 count of the newest sample) restores the
+/// full counts from the ring's low 32 bits. `interpolation` false: psi_H1(t0)
+/// from the counter only (the middle of the counted quadrant), the fit's
+/// dither angle added to it for the dither-free phase. `scratch` holds
+/// 2 kMaxJ + 1 int32.
+CrossingResult crossing_analyse(const CrossingTables& tb, const RingEntry* ring, std::uint32_t ring_mask,
+                                const CrossingWindow& w, std::int64_t count_now, const FrontEndCorrection& corr,
+                                bool interpolation, std::int32_t* scratch);
 
-/// Reference form of crossing_analyse(): frontend_apply() on every point and
-/// the seven dot products over the whole window. The same result, bit for
-/// bit (tests/firmware/test_crossing_error.cpp).
-CrossingResult crossing_analyse_ref(const CrossingFitWeights& fw, const RingEntry* ring, std::uint32_t ring_mask,
-                                    std::uint64_t centre, std::int64_t count_now, const FrontEndCorrection& corr,
-                                    samples_q16 half_period_q16, int expected_direction, bool interpolation,
-                                    std::int32_t* scratch);
+/// Reference form of crossing_analyse(): the saturating correction on every
+/// point and the seven dot products over the whole (unfolded) window. The
+/// same result, bit for bit (tests/firmware/test_crossing_error.cpp).
+CrossingResult crossing_analyse_ref(const CrossingTables& tb, const RingEntry* ring, std::uint32_t ring_mask,
+                                    const CrossingWindow& w, std::int64_t count_now, const FrontEndCorrection& corr,
+                                    bool interpolation, std::int32_t* scratch);
+
+/// The refined centre: the middle of the run of samples (every sample, the
+/// ring's counts) at the extreme count within +-R of the trigger's centre,
+/// R from the previous |psi''| (the run is at most +-sqrt(pi / |psi''|) long),
+/// clamped to +-8 samples of it. One form: both analyses call it.
+std::uint64_t crossing_refine_centre(const RingEntry* ring, std::uint32_t ring_mask, const CrossingWindow& w,
+                                     std::uint32_t half_width);
+
+/// The code correction of one sample in Q.28 (the plain, saturating form the
+/// analyses use; sin psi, cos psi in Q.28).
+void crossing_correct_q28(const FrontEndCorrection& c, std::int16_t ch1, std::int16_t ch2, std::int32_t& s_q28,
+                          std::int32_t& c_q28);
 
 /// The counter's phase at ring sample `n` in counts Q.24: the whole count,
 /// or with `interpolation` and a valid correction the fine phase anchored on

@@ -55,8 +55,8 @@ struct PipelineState {
   PipelineConfig cfg;                   ///< in force (compensation and estimator change at run time)
   DerivedConfig d;
   RingEntry ring[kRingSamples];         ///< the sample history (sample_ring.hpp)
-  CrossingFitWeights weights;
-  std::int32_t scratch[CrossingFitWeights::kMaxPoints];
+  CrossingTables tables;                ///< stage 3's start-up tables
+  std::int32_t scratch[2 * CrossingTables::kMaxJ + 1];
   FrontEndState fe;                     ///< stage 1
   CrossingDetectState detect;           ///< stage 2
   AccumulatorState acc;                 ///< stage 4

@@ -28,7 +28,7 @@ struct PipelineConfig {
   std::uint32_t dither_frequency_millihz = 359'000;  ///< nominal dither frequency, milli-Hz (1/1000 Hz), [50, 2000] Hz
   std::uint32_t output_rate_millihz = 1'000;         ///< output records per 1000 s (1000 = 1 Hz), [1, 1e6]
   std::uint8_t adc_bits = 14;                   ///< [8, 16]
-  std::uint16_t window_half_width = 0;          ///< crossing window half width in samples; 0 = 160 us worth (320 at 2 MHz)
+  std::uint16_t window_half_width = 0;          ///< turnaround fit's half width T in samples, [16, 1528]; 0 = the +-45 deg of dither phase less 8 us (340 us at 359 Hz: 680 at 2 MHz)
   std::uint16_t hysteresis_counts = 8;          ///< turnaround trigger hysteresis, counts (1/4 fringe), [4, 64]
   bool interpolation = true;                    ///< sub-count phase interpolation of the counter
   std::uint8_t sync_boxcar = 1;                 ///< sync low-pass: boxcar over this many turnarounds, [1, 16]
@@ -40,7 +40,11 @@ struct PipelineConfig {
 /// Values derived from a valid configuration.
 struct DerivedConfig {
   std::uint32_t output_period_samples;
-  std::uint32_t window_half_width;
+  std::uint32_t window_half_width;     ///< T, samples (a multiple of the stride)
+  std::uint32_t window_stride;         ///< the fit takes every s-th sample (4 from 1 MHz up; T / s <= 256)
+  std::uint32_t window_margin;         ///< 8 us in samples: kept between the window and the noise-injection zone
+  std::uint32_t window_reach;          ///< samples a window needs on either side of its trigger centre
+  std::uint32_t frontend_half_width;   ///< the front end's moments over centre +- this / 2 (160 us worth)
   std::uint32_t half_period_samples_nominal;  ///< fs / (2 f_d), rounded
   std::uint32_t boxcar;                       ///< sync low-pass length in turnarounds
   std::int32_t code_min;
