@@ -119,15 +119,19 @@ set_tests_properties(target.heap_check.exceptions PROPERTIES
 set_tests_properties(target.heap_check.heap target.heap_check.exceptions PROPERTIES RESOURCE_LOCK cortex_m4f_build)
 
 # ---- the per-sample budget: exact instruction counts on the M4 image ----
-# tests/target/m4_budget.py (README "Benchmarks"). The stage-unit restructure
-# must not raise the steady-state count above what it was before it (40.82
-# instructions per pair on the paper capture): that is the bound asserted;
-# the issue's budget of 60 is printed beside it.
-set(rlg_m4_max_instructions_per_pair 40.82)
+# tests/target/m4_budget.py (README "Benchmarks"). Issue 11's harmonic
+# turnaround estimator (+-340 us, every 4th sample, integer solve) raised the
+# steady state from 40.82 to 43.22 instructions per pair on the paper capture
+# (exact count); the bound asserted is that with 2 % margin, inside issue 11's
+# budget of 50, and the worst 1024-pair block must stay within 75 % of its
+# 512 us at 240 MHz (measured 72 %).
+set(rlg_m4_max_instructions_per_pair 44.0)
+set(rlg_m4_max_worst_block_percent 75)
 find_program(RLG_ARM_NM arm-none-eabi-nm REQUIRED)
 add_test(NAME target.bench.m4_instructions_per_pair
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/m4_budget.py --qemu ${RLG_QEMU_ARM} --image ${image}
                  --plugin $<TARGET_FILE:insn_count> --nm ${RLG_ARM_NM}
                  --map ${cm_build}/hal/mps2_an386/rlg-mps2-an386.map --capture ${caps}/paper/capture.json
-                 --max ${rlg_m4_max_instructions_per_pair} --target 60 --assert-target --profile 10 --work ${out}/bench)
+                 --max ${rlg_m4_max_instructions_per_pair} --target 50 --assert-target
+                 --max-worst-percent ${rlg_m4_max_worst_block_percent} --profile 10 --work ${out}/bench)
 set_tests_properties(target.bench.m4_instructions_per_pair PROPERTIES FIXTURES_REQUIRED golden_capture_paper LABELS bench)

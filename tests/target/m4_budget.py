@@ -95,6 +95,8 @@ def main():
     ap.add_argument("--target", type=float, default=60.0, help="the budget, instructions per sample pair")
     ap.add_argument("--assert-target", action="store_true")
     ap.add_argument("--max", type=float, help="fail above this many instructions per pair (steady state)")
+    ap.add_argument("--max-worst-percent", type=float,
+                    help="fail when the worst steady-state block takes more than this share of the block's real time")
     ap.add_argument("--clock-mhz", type=float, default=240.0)
     ap.add_argument("--profile", type=int, default=0, help="print the N costliest functions")
     ap.add_argument("--work", help="folder for the plugin's files (default: a temporary one)")
@@ -199,6 +201,11 @@ def main():
 
     if o.max is not None and per_pair > o.max:
         print(f"m4_budget: FAIL: {per_pair:.2f} instructions per pair, above the bound {o.max:g}")
+        ok = False
+    worst_percent = 100 * worst_us / block_us
+    if o.max_worst_percent is not None and worst_percent > o.max_worst_percent:
+        print(f"m4_budget: FAIL: the worst block takes {worst_percent:.1f} % of its {block_us:.0f} us, above "
+              f"{o.max_worst_percent:g} %")
         ok = False
     if o.assert_target and per_pair > o.target:
         print(f"m4_budget: FAIL: {per_pair:.2f} instructions per pair, above the target {o.target:g}")
