@@ -77,6 +77,15 @@ def main(out_dir):
         ok = v > 0
         ax.errorbar(tau[ok], v[ok], yerr=[v[ok] - lo[ok], hi[ok] - v[ok]], fmt="o-", ms=3, capsize=2, color=color,
                     label=label)
+    # The truth floor (simulator runs): the Allan deviation of input plus intrinsic noise, and its ARW.
+    fl = np.array([p.get("floor", 0.0) for p in pts])
+    if (fl > 0).any():
+        ok = fl > 0
+        ax.plot(tau[ok], fl[ok], "s-", ms=3, lw=1, color="tab:gray", label="truth floor (input + intrinsic)")
+    if "arw_floor_deg_rt_h" in report:
+        n = report["arw_floor_deg_rt_h"]
+        ax.plot(tau, n * 60.0 / np.sqrt(tau), "-.", color="tab:gray", lw=1,
+                label=f"floor ARW {n:.2e} deg/sqrt(h) (IEEE 952 fit)")
     # The ARW terms (N deg/sqrt(h) = 60 N deg/h sqrt(s): sigma = 60 N / sqrt(tau)) and the
     # IEEE 952 model, the sum of the fitted terms in variance, over the fitted tau range.
     for key, fit_key, color in (("arw_before_deg_rt_h", "noise_fit_before", "tab:blue"),

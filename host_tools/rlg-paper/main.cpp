@@ -80,6 +80,23 @@ void run_firmware(Source& src, const rlg::fw::PipelineConfig& cfg, Collected& ou
   run_firmware_on(two, cfg, out, what);
 }
 
+/// The truth floor: the simulator's input plus intrinsic noise (the case
+/// angle less the true crossing errors), fringes per whole second of gyro
+/// time (the truth periods divide 1 s).
+struct FloorTruth final : rlg::sim::TruthSink {
+  std::vector<double> per_s;
+  double acc = 0;
+  double next_end_s = 1.0;
+  void on_period(const rlg::sim::PeriodTruth& p) override {
+    acc += p.input_fringes + p.intrinsic_fringes;
+    if (p.t_end_s >= next_end_s - 1e-9) {
+      per_s.push_back(acc);
+      acc = 0;
+      next_end_s += 1.0;
+    }
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -108,6 +125,8 @@ int main(int argc, char** argv) {
     meta.source = "rlg-paper";
     Collected col;
     std::optional<double> lockin_true, offset_true, intrinsic;
+    FloorTruth floor_truth;
+    bool have_floor = false;
     double dither_hz = 0;
     if (capture.empty()) {
       std::filesystem::path base;
@@ -126,7 +145,12 @@ int main(int argc, char** argv) {
       meta.input = fmt::format("simulating \"{}\"", sc.name);
       meta.adc_bits = sc.adc_bits;
       rlg::hal::SimAdcSource src(sc);
+      // Whole truth periods in a second: the floor per record.
+      const double per_s = 1.0 / sc.truth_period_s;
+      have_floor = sc.truth_period_s <= 1.0 && std::fabs(per_s - std::round(per_s)) < 1e-9;
+      if (have_floor) src.simulator().set_truth_sink(&floor_truth);
       run_firmware(src, cfg, col, fmt::format("simulating \"{}\" through the firmware", sc.name), threads);
+      src.simulator().set_truth_sink(nullptr);
     } else {
       const auto info = rlg::hal::read_capture_info(capture);
       if (!(arcsec_per_count > 0)) arcsec_per_count = rlg::host::arcsec_per_count_from_capture(capture);
@@ -155,14 +179,21 @@ int main(int argc, char** argv) {
     opt.sample_rate_hz = col.fs;
     opt.arcsec_per_count = arcsec_per_count;
     const rlg::host::Calibration cal = rlg::host::calibrate(col.records, opt);
-    std::vector<double> x, g;
+    std::vector<double> x, g, fl;
     for (const auto& r : col.records) {
       if (r.status != 0) continue;
       x.push_back(r.x_counts * arcsec_per_count);  // arcsec per 1 s = deg/h
       g.push_back((r.x_counts - cal.a * r.y_samples - cal.b * r.z_samples) * arcsec_per_count);
+      // The same seconds of the truth floor (the record ending at k s covers second k).
+      const auto k = static_cast<long long>(std::llround(r.t_end_s)) - 1;
+      if (have_floor && k >= 0 && static_cast<std::size_t>(k) < floor_truth.per_s.size()) {
+        fl.push_back(4.0 * floor_truth.per_s[static_cast<std::size_t>(k)] * arcsec_per_count);
+      }
     }
-    std::vector<rlg::host::AdevPoint> ax, ag;
+    if (fl.size() != g.size()) fl.clear();  // a second without its truth: no floor
+    std::vector<rlg::host::AdevPoint> ax, ag, af;
     const rlg::host::ArwReadings rx = rlg::host::arw_readings(x, 1.0, &ax), rg = rlg::host::arw_readings(g, 1.0, &ag);
+    const rlg::host::ArwReadings rf = fl.empty() ? rlg::host::ArwReadings{} : rlg::host::arw_readings(fl, 1.0, &af);
     const auto& arw_x = rx.arw;
     const auto& arw_g = rg.arw;
     // The table.
@@ -173,6 +204,15 @@ int main(int argc, char** argv) {
     fmt::print("  {:<34} {:>14} {:>14}\n", "ARW after compensation, deg/rt h", cell(arw_g, "{:.3e}"), "3.14e-04");
     fmt::print("  {:<34} {:>14} {:>14}\n", "  before, -1/2 slope line", cell(rx.arw_line, "{:.3e}"), "-");
     fmt::print("  {:<34} {:>14} {:>14}\n", "  after, -1/2 slope line", cell(rg.arw_line, "{:.3e}"), "-");
+    if (rf.arw || rf.arw_line) {
+      fmt::print("  {:<34} {:>14} {:>14}\n", "truth floor (input + intrinsic)", cell(rf.arw, "{:.3e}"), "-");
+      fmt::print("  {:<34} {:>14} {:>14}\n", "  floor, -1/2 slope line", cell(rf.arw_line, "{:.3e}"), "-");
+      std::optional<double> over, over_line;
+      if (rg.arw && rf.arw && *rf.arw > 0) over = *rg.arw / *rf.arw;
+      if (rg.arw_line && rf.arw_line && *rf.arw_line > 0) over_line = *rg.arw_line / *rf.arw_line;
+      fmt::print("  {:<34} {:>14} {:>14}\n", "after / floor (fit, slope line)",
+                 fmt::format("{} {}", cell(over, "{:.3f}"), cell(over_line, "{:.3f}")), "-");
+    }
     fmt::print("  {:<34} {:>14} {:>14}\n", "angle noise before, arcsec", cell(rx.angle_noise_arcsec, "{:.4f}"), "-");
     fmt::print("  {:<34} {:>14} {:>14}\n", "angle noise after, arcsec", cell(rg.angle_noise_arcsec, "{:.4f}"), "-");
     std::optional<double> ratio;
@@ -198,6 +238,9 @@ int main(int argc, char** argv) {
     if (arw_g) rep["arw_after_deg_rt_h"] = *arw_g;
     if (rx.arw_line) rep["arw_before_slope_line_deg_rt_h"] = *rx.arw_line;
     if (rg.arw_line) rep["arw_after_slope_line_deg_rt_h"] = *rg.arw_line;
+    if (rf.arw) rep["arw_floor_deg_rt_h"] = *rf.arw;
+    if (rf.arw_line) rep["arw_floor_slope_line_deg_rt_h"] = *rf.arw_line;
+    if (rf.fit) rep["noise_fit_floor"] = rlg::host::noise_fit_json(*rf.fit);
     if (rx.fit) rep["angle_noise_before_arcsec"] = *rx.angle_noise_arcsec;
     if (rg.fit) rep["angle_noise_after_arcsec"] = *rg.angle_noise_arcsec;
     if (rx.fit) rep["noise_fit_before"] = rlg::host::noise_fit_json(*rx.fit);
@@ -209,6 +252,7 @@ int main(int argc, char** argv) {
       adev.push_back({{"tau_s", ax[i].tau_s}, {"x", ax[i].adev}, {"x_lo", ax[i].lo}, {"x_hi", ax[i].hi},
                       {"g", i < ag.size() ? ag[i].adev : 0.0}, {"g_lo", i < ag.size() ? ag[i].lo : 0.0},
                       {"g_hi", i < ag.size() ? ag[i].hi : 0.0}});
+      if (i < af.size()) adev.back()["floor"] = af[i].adev;
     }
     rep["adev_deg_h"] = adev;
     {

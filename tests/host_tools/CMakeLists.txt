@@ -100,6 +100,18 @@ add_test(NAME rlg_paper.short_experiment COMMAND rlg-paper -d 120 -o ${out}/pape
 set_tests_properties(rlg_paper.short_experiment PROPERTIES
   PASS_REGULAR_EXPRESSION "ARW before compensation, deg/rt h +[0-9.]+e-03 .*lock-in true, deg/h +109.00")
 
+# The truth floor beside the result (issue 11, item 2): 3 min of paper-noisy at 2 MHz and at 1 MHz, 12 bit at
+# 2 MHz; the ARW after compensation within 3 % of the floor by the IEEE 952 fit and by the slope line (G and the
+# floor share the intrinsic noise, so the ratio is tight on a short run; README "rlg-paper" has the 10-min runs).
+set(check_floor ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_paper_floor.py $<TARGET_FILE:rlg-paper>)
+add_test(NAME rlg_paper.arw_on_the_truth_floor_2mhz COMMAND ${check_floor} ${out}/floor_2mhz --tol 0.03 -- -d 180)
+add_test(NAME rlg_paper.arw_on_the_truth_floor_1mhz
+         COMMAND ${check_floor} ${out}/floor_1mhz --tol 0.03 -- -d 180 --set adc.sample_rate_hz=1e6)
+add_test(NAME rlg_paper.arw_on_the_truth_floor_12bit
+         COMMAND ${check_floor} ${out}/floor_12bit --tol 0.03 -- -d 180 --set adc.bits=12)
+set_tests_properties(rlg_paper.arw_on_the_truth_floor_2mhz rlg_paper.arw_on_the_truth_floor_1mhz
+                     rlg_paper.arw_on_the_truth_floor_12bit PROPERTIES PASS_REGULAR_EXPRESSION "check_paper_floor: passed")
+
 # The cross-check against allantools, with the project's Python environment.
 if(EXISTS "${RLG_PYTHON}")
   add_test(NAME rlg_allan.equals_allantools_oadev
