@@ -194,6 +194,19 @@ int main(int argc, char** argv) {
     std::vector<rlg::host::AdevPoint> ax, ag, af;
     const rlg::host::ArwReadings rx = rlg::host::arw_readings(x, 1.0, &ax), rg = rlg::host::arw_readings(g, 1.0, &ag);
     const rlg::host::ArwReadings rf = fl.empty() ? rlg::host::ArwReadings{} : rlg::host::arw_readings(fl, 1.0, &af);
+    // The floor's slope line read over G's own tau range (the -1/2 line fixed, weighted by edf, as fit_arw
+    // does): each curve's longest -1/2 run may start or end at another tau on a short run, and the ratio
+    // after / floor by the slope line should compare the same taus.
+    std::optional<double> floor_line_on_g;
+    if (rg.line && !af.empty()) {
+      double s = 0, sw = 0;
+      for (const auto& p : af) {
+        if (p.tau_s < rg.line->tau_min_s * (1 - 1e-9) || p.tau_s > rg.line->tau_max_s * (1 + 1e-9) || !(p.adev > 0)) continue;
+        s += p.edf * std::log(p.adev * std::sqrt(p.tau_s / 3600.0));
+        sw += p.edf;
+      }
+      if (sw > 0) floor_line_on_g = std::exp(s / sw);
+    }
     const auto& arw_x = rx.arw;
     const auto& arw_g = rg.arw;
     // The table.
@@ -209,7 +222,8 @@ int main(int argc, char** argv) {
       fmt::print("  {:<34} {:>14} {:>14}\n", "  floor, -1/2 slope line", cell(rf.arw_line, "{:.3e}"), "-");
       std::optional<double> over, over_line;
       if (rg.arw && rf.arw && *rf.arw > 0) over = *rg.arw / *rf.arw;
-      if (rg.arw_line && rf.arw_line && *rf.arw_line > 0) over_line = *rg.arw_line / *rf.arw_line;
+      if (rg.arw_line && floor_line_on_g && *floor_line_on_g > 0) over_line = *rg.arw_line / *floor_line_on_g;
+      fmt::print("  {:<34} {:>14} {:>14}\n", "  floor, slope line on G's taus", cell(floor_line_on_g, "{:.3e}"), "-");
       fmt::print("  {:<34} {:>14} {:>14}\n", "after / floor (fit, slope line)",
                  fmt::format("{} {}", cell(over, "{:.3f}"), cell(over_line, "{:.3f}")), "-");
     }
@@ -240,6 +254,7 @@ int main(int argc, char** argv) {
     if (rg.arw_line) rep["arw_after_slope_line_deg_rt_h"] = *rg.arw_line;
     if (rf.arw) rep["arw_floor_deg_rt_h"] = *rf.arw;
     if (rf.arw_line) rep["arw_floor_slope_line_deg_rt_h"] = *rf.arw_line;
+    if (floor_line_on_g) rep["arw_floor_slope_line_on_after_taus_deg_rt_h"] = *floor_line_on_g;
     if (rf.fit) rep["noise_fit_floor"] = rlg::host::noise_fit_json(*rf.fit);
     if (rx.fit) rep["angle_noise_before_arcsec"] = *rx.angle_noise_arcsec;
     if (rg.fit) rep["angle_noise_after_arcsec"] = *rg.angle_noise_arcsec;

@@ -112,6 +112,18 @@ add_test(NAME rlg_paper.arw_on_the_truth_floor_12bit
 set_tests_properties(rlg_paper.arw_on_the_truth_floor_2mhz rlg_paper.arw_on_the_truth_floor_1mhz
                      rlg_paper.arw_on_the_truth_floor_12bit PROPERTIES PASS_REGULAR_EXPRESSION "check_paper_floor: passed")
 
+# Calibration on the 12-bit / 1 MHz gyro of issue 11 (3 LSB, 2 deg quadrature, lock-in 150 deg/h, offset
+# angle 75 deg): 5 min of records give the lock-in within 0.5 % and the offset angle within 0.3 deg (item 4;
+# measured 0.01-0.02 % and 0.02 deg over four seeds, README "rlg-calib").
+add_test(NAME rlg_paper.calibration_12bit_1mhz_five_minutes
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_paper_calibration.py $<TARGET_FILE:rlg-paper>
+                 ${out}/calib_12bit --lockin-pct 0.5 --offset-deg 0.3 -- -d 300 -s paper --set adc.bits=12
+                 --set adc.sample_rate_hz=1e6 --set readout.ch1.noise_v_rms=0.00146484375
+                 --set readout.ch2.noise_v_rms=0.00146484375 --set readout.quadrature_error_deg=2
+                 --set lockin.rate_deg_per_h=150 --set readout.offset_angle_deg=75)
+set_tests_properties(rlg_paper.calibration_12bit_1mhz_five_minutes PROPERTIES
+                     PASS_REGULAR_EXPRESSION "check_paper_calibration: passed")
+
 # The cross-check against allantools, with the project's Python environment.
 if(EXISTS "${RLG_PYTHON}")
   add_test(NAME rlg_allan.equals_allantools_oadev
@@ -143,4 +155,6 @@ add_executable(test_acceptance test_acceptance.cpp)
 target_link_libraries(test_acceptance PRIVATE rlg_host rlg::firmware rlg::sim rlg_hal_sim GTest::gtest_main)
 rlg_project_options(test_acceptance)
 target_compile_options(test_acceptance PRIVATE -Wno-conversion -Wno-double-promotion -Wno-old-style-cast)
-gtest_discover_tests(test_acceptance DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1800 LABELS slow)
+# Three 30-min simulations in the drift test: 25-30 min of wall time on a shared 2-core machine under load;
+# the timeout leaves room for that (the whole test command stays within 90 min).
+gtest_discover_tests(test_acceptance DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3000 LABELS slow)

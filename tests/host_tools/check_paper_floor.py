@@ -4,7 +4,7 @@
 Runs rlg-paper (no plots), reads its report.json and checks that the truth
 floor is reported (`arw_floor_deg_rt_h`, its slope line, the floor's Allan
 deviations) and that the ARW after compensation is within --tol of it by the
-IEEE 952 fit and by the -1/2 slope line. G and the floor share the intrinsic
+IEEE 952 fit and by the -1/2 slope line (over the same taus). G and the floor share the intrinsic
 noise's realisation, so their ratio is much tighter than either ARW's own
 uncertainty: what is left is the firmware's angle noise at the turnarounds
 and the calibration's error. The degree-6 estimator the firmware had gave
@@ -34,7 +34,8 @@ def main():
         return 1
     rep = json.loads((out / "report.json").read_text())
     ok = True
-    for key in ("arw_floor_deg_rt_h", "arw_floor_slope_line_deg_rt_h", "arw_after_deg_rt_h",
+    for key in ("arw_floor_deg_rt_h", "arw_floor_slope_line_deg_rt_h", "arw_floor_slope_line_on_after_taus_deg_rt_h",
+                "arw_after_deg_rt_h",
                 "arw_after_slope_line_deg_rt_h", "noise_fit_floor"):
         if key not in rep:
             print(f"check_paper_floor: FAIL: report.json has no {key}")
@@ -49,7 +50,8 @@ def main():
         return 1
     # The floor itself is the simulated intrinsic noise (3.0e-4 deg/sqrt(h)) within the run's statistics.
     fit = rep["arw_after_deg_rt_h"] / rep["arw_floor_deg_rt_h"]
-    line = rep["arw_after_slope_line_deg_rt_h"] / rep["arw_floor_slope_line_deg_rt_h"]
+    # The slope lines over the same taus (each curve's own -1/2 run may differ on a short run).
+    line = rep["arw_after_slope_line_deg_rt_h"] / rep["arw_floor_slope_line_on_after_taus_deg_rt_h"]
     print(f"floor {rep['arw_floor_deg_rt_h']:.4e} (slope line {rep['arw_floor_slope_line_deg_rt_h']:.4e}); "
           f"after / floor: fit {fit:.4f}, slope line {line:.4f} (tolerance {tol:g})")
     if not 0.5 < rep["arw_floor_deg_rt_h"] / 3.0e-4 < 1.5:
