@@ -165,6 +165,7 @@ void crossing_detect_init(CrossingDetectState& st, std::int32_t hysteresis_count
   const auto hi = static_cast<std::uint32_t>(p0x20 / 19);
   st.period_lo = lo;
   st.period_span = hi - lo;
+  st.half_period_q32 = static_cast<std::int64_t>(half_period_nominal) << 32;
 }
 
 void trigger_block(CrossingDetectState& st, const RingEntry* ring, std::uint64_t first, std::uint32_t pairs,

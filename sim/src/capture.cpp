@@ -82,7 +82,7 @@ void CaptureWriter::open_files(bool with_bin) {
     periods_ = std::make_unique<host::OutputFile>(dir_ / "truth_periods.csv");
     crossings_->write("index,time_s,direction,psi_lock_rad,psi_dd_rad_per_s2,psi_h1_rad,psi_h2_rad,lockin_rad_per_s,"
                       "error_rad\n");
-    periods_->write("index,t_end_s,raw_fringes,dither_free_fringes,input_fringes,dither_angle_end_arcsec\n");
+    periods_->write("index,t_end_s,raw_fringes,dither_free_fringes,input_fringes,dither_angle_end_arcsec,intrinsic_fringes\n");
   } catch (const host::OutputError& e) {
     throw CaptureWriteError(e.what());
   }
@@ -133,8 +133,8 @@ void CaptureWriter::on_crossing(const CrossingTruth& c) {
 
 void CaptureWriter::on_period(const PeriodTruth& p) {
   try {
-    periods_->write(fmt::format("{},{:.9f},{:.12f},{:.12f},{:.12f},{:.9f}\n", p.index, p.t_end_s, p.raw_fringes,
-                                p.dither_free_fringes, p.input_fringes, p.dither_angle_end_arcsec));
+    periods_->write(fmt::format("{},{:.9f},{:.12f},{:.12f},{:.12f},{:.9f},{:.12e}\n", p.index, p.t_end_s, p.raw_fringes,
+                                p.dither_free_fringes, p.input_fringes, p.dither_angle_end_arcsec, p.intrinsic_fringes));
   } catch (const host::OutputError& e) {
     throw CaptureWriteError(e.what());
   }
