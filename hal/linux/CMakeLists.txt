@@ -21,6 +21,7 @@ add_library(rlg_hal_linux STATIC
   data_ready.cpp
   spidev_bus.cpp
   can_link.cpp
+  realtime.cpp
   socketcan.cpp)
 target_include_directories(rlg_hal_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rlg_hal_linux PUBLIC rlg_hal rlg_hal_adc_wire rlg::firmware)

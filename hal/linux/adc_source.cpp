@@ -34,6 +34,14 @@ std::uint32_t max_watermark(std::size_t max_message_bytes) {
   return static_cast<std::uint32_t>(std::min<std::size_t>((max_message_bytes - overhead) / 4, 0xFFFF));
 }
 
+std::uint32_t min_fifo_blocks(std::chrono::microseconds bridge, std::uint32_t sample_rate_hz, std::uint32_t watermark) {
+  if (sample_rate_hz == 0 || watermark == 0) return 0;
+  // Block period in ns: watermark / fs; ceil(bridge / period) without floating point.
+  const std::uint64_t num = static_cast<std::uint64_t>(bridge.count()) * sample_rate_hz;  // us * Hz
+  const std::uint64_t den = 1'000'000ULL * watermark;
+  return static_cast<std::uint32_t>(1 + (num + den - 1) / den);
+}
+
 SpidevAdcSource::SpidevAdcSource(SpiBus& bus, DataReady& drdy, AdcConfig cfg)
     : bus_(bus), drdy_(drdy), cfg_(cfg), rx_(wire::frame_bytes(cfg.watermark)), block_(2U * cfg.watermark) {
   // 10 block periods without a block is the wire doc's "no data" condition.
@@ -104,6 +112,11 @@ bool SpidevAdcSource::start(std::string& error) {
   if (wm != cfg_.watermark) {
     error = "front end did not take WATERMARK = " + std::to_string(cfg_.watermark) + " (reads " + std::to_string(wm) +
             "; the wire protocol's range is 16..1016)";
+    return false;
+  }
+  // Blocks at this watermark; a front end without the register reads 0.
+  if (const int fe = read_register(wire::kRegFifoDepth, fifo_depth_); fe != 0) {
+    error = std::string("reading register FIFO_DEPTH: ") + std::strerror(fe);
     return false;
   }
   e = write_register(wire::kRegCtrl, wire::kCtrlFifoReset);

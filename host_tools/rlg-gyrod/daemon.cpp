@@ -112,11 +112,52 @@ int run_daemon(const GyrodConfig& cfg, const fw::PipelineConfig& pipeline, Devic
       return kExitFailure;
     }
   }
+  // ---- real time: before sampling starts, with the loop's memory allocated ----
+  std::vector<std::int16_t> buf(2U * fw::kMaxBlockSamples);
+  hal::lnx::RealtimeOs& rt_os = dev.realtime_os != nullptr ? *dev.realtime_os : hal::lnx::linux_realtime_os();
+  const hal::lnx::MemoryRegion regions[] = {{st.get(), sizeof(fw::PipelineState)},
+                                            {node.get(), sizeof(fw::can::NodeState)},
+                                            {buf.data(), buf.size() * sizeof(std::int16_t)}};
+  const hal::lnx::RealtimeResult rt = hal::lnx::apply_realtime(realtime_config(cfg), regions, rt_os);
+  if (!rt.ok) {
+    log.error("real-time settings refused: {}", rt.error);
+    link.close();
+    dev.drdy.close();
+    return kExitRealtime;
+  }
+  log.notice("sample thread: {}", rt.summary);
+  const auto revert = [&] {
+    if (const std::string e = hal::lnx::revert_realtime(rt, rt_os); !e.empty()) log.warning("real-time settings: could not undo {}", e);
+  };
+
   if (!src.start(error)) {
     log.error("ADC front end on {}: {}", cfg.spi_device, error);
+    revert();
     link.close();
     dev.drdy.close();
     return kExitDevice;
+  }
+  // The FIFO the board has against what this scheduling needs
+  // (hal/adc-wire-protocol.md, "FIFO depth").
+  {
+    const bool rt_mode = cfg.sched_policy == hal::lnx::SchedPolicy::Fifo && cfg.lock_memory;
+    const auto bridge = rt_mode ? hal::lnx::kFifoBridgeFifo : hal::lnx::kFifoBridgeOther;
+    const std::uint32_t need = hal::lnx::min_fifo_blocks(bridge, cfg.sample_rate_hz, cfg.watermark);
+    const double block_ms = 1e3 * cfg.watermark / static_cast<double>(cfg.sample_rate_hz);
+    const char* mode = rt_mode ? "SCHED_FIFO with memory locked" : "default scheduling";
+    if (src.fifo_depth() == 0) {
+      log.notice("the front end does not report its FIFO depth (FIFO_DEPTH reads 0); with {} it needs {} blocks of {} pairs "
+                 "({:.1f} ms, hal/adc-wire-protocol.md)",
+                 mode, need, cfg.watermark, need * block_ms);
+    } else if (src.fifo_depth() < need) {
+      log.warning("the front end's FIFO holds {} blocks of {} pairs ({:.1f} ms), below the {} blocks ({:.1f} ms) that {} needs "
+                  "(hal/adc-wire-protocol.md, FIFO depth): expect lost blocks under load{}",
+                  src.fifo_depth(), cfg.watermark, src.fifo_depth() * block_ms, need, need * block_ms, mode,
+                  rt_mode ? "" : "; realtime.policy \"fifo\" with realtime.lock_memory needs fewer");
+    } else {
+      log.info("front end FIFO: {} blocks of {} pairs ({:.1f} ms); {} needs {}", src.fifo_depth(), cfg.watermark,
+               src.fifo_depth() * block_ms, mode, need);
+    }
   }
   log.notice("running: {} at {} Hz, {} bit, {} pairs a block; {} records/s as {} frames on {}", cfg.spi_device, cfg.sample_rate_hz,
              cfg.bits, cfg.watermark, cfg.output_rate_hz, cfg.can_fd ? "CAN FD" : "classic CAN", cfg.can_interface);
@@ -127,7 +168,6 @@ int run_daemon(const GyrodConfig& cfg, const fw::PipelineConfig& pipeline, Devic
   bool data_started = false, idle_warned = false, line_warned = false, spi_failing = false, stopped_warned = false;
   std::uint64_t lost_reported = 0, lost_logged = 0, bad_frames = 0, not_running_seen = 0;
   LinkState last_state = link.state();
-  std::vector<std::int16_t> buf(2U * fw::kMaxBlockSamples);
   int rc = kExitOk;
   const char* why = "SIGTERM/SIGINT";
 
@@ -150,6 +190,7 @@ int run_daemon(const GyrodConfig& cfg, const fw::PipelineConfig& pipeline, Devic
   const auto between = [&](const hal::AdcRead& r) {
     const auto now = clock.now();
     if (r.pairs > 0) {
+      if (dev.on_block) dev.on_block(r);
       if (!data_started) log.info("first block: sample {}", r.first_sample);
       if (idle_warned) log.notice("data flows again after {:.3f} s", seconds(last_data, now));
       data_started = true;
@@ -250,6 +291,7 @@ int run_daemon(const GyrodConfig& cfg, const fw::PipelineConfig& pipeline, Devic
 
   // ---- shutdown: stop sampling, send what is queued (for a moment), close ----
   if (const int e = src.stop(); e != 0) log.warning("ADC: could not stop sampling: {}", std::strerror(e));
+  revert();
   const bool flushed = link.flush(node->tx, clock.now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
                                                               std::chrono::duration<double>(cfg.flush_timeout_s)));
   if (!flushed) log.warning("CAN: {} queued frames not sent within {} s", node->tx.count, cfg.flush_timeout_s);

@@ -5,12 +5,14 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 
 #include "rlg/hal/linux/adc_source.hpp"
 #include "rlg/hal/linux/can_link.hpp"
 #include "daemon_config.hpp"
 #include "rlg/hal/linux/data_ready.hpp"
 #include "log.hpp"
+#include "rlg/hal/linux/realtime.hpp"
 #include "rlg/hal/linux/spi_bus.hpp"
 
 namespace rlg::gyrod {
@@ -22,6 +24,7 @@ enum ExitCode : int {
   kExitConfig = 2,      ///< invalid configuration or command line (restarting will not help)
   kExitDevice = 3,      ///< a device could not be opened, or the front end does not match the configuration
   kExitDeviceLost = 4,  ///< the ADC failed while running (SPI messages failing for 2 s)
+  kExitRealtime = 5,    ///< a real-time setting was refused (a missing capability or limit); nothing of it applied
 };
 
 struct Devices {
@@ -29,6 +32,11 @@ struct Devices {
   hal::lnx::DataReady& drdy;  ///< not yet opened
   hal::lnx::CanPort& can;     ///< not yet opened
   hal::lnx::Clock& clock;
+  /// The real-time settings' system calls (tests script refusals).
+  hal::lnx::RealtimeOs* realtime_os = nullptr;  ///< null: linux_realtime_os()
+  /// Called between blocks with every read that had pairs (tests: the
+  /// blocks as the firmware got them). Runs on the sample thread.
+  std::function<void(const hal::AdcRead&)> on_block;
 };
 
 struct RunSummary {

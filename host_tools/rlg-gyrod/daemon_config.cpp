@@ -117,6 +117,22 @@ GyrodConfig parse_config(const json& doc, const std::string& base_dir, const Ori
     r.number("end_idle_s", c.end_idle_s, 0.01, 3600, "s");
     r.finish();
   }
+  if (const json* o = top.object("realtime")) {
+    Reader r(*o, "realtime", origins);
+    r.choice("policy", c.sched_policy, {{"other", hal::lnx::SchedPolicy::Other}, {"fifo", hal::lnx::SchedPolicy::Fifo}});
+    r.integer("priority", c.sched_priority, 0, 99);
+    r.boolean("lock_memory", c.lock_memory);
+    r.integer("cpu", c.cpu, -1, 1023);
+    r.finish();
+    if (c.sched_policy == hal::lnx::SchedPolicy::Fifo && c.sched_priority == 0) {
+      r.fail("realtime.priority", "SCHED_FIFO needs a priority in [1, 99] (realtime.policy is \"fifo\")");
+    }
+    if (c.sched_policy == hal::lnx::SchedPolicy::Other && c.sched_priority != 0) {
+      r.fail("realtime.priority", fmt::format("{} is a SCHED_FIFO priority, but realtime.policy is \"other\" (set it to \"fifo\", or "
+                                              "the priority to 0)",
+                                              c.sched_priority));
+    }
+  }
   top.finish();
   if (c.sample_rate_hz % 1000 != 0) {
     top.fail("adc.sample_rate_hz", fmt::format("{} Hz is not a whole number of kHz (the front end's RATE_KHZ register)", c.sample_rate_hz));
@@ -190,7 +206,21 @@ json to_json(const GyrodConfig& c) {
         {"exit_after_s", c.exit_after_s},
         {"exit_at_end", c.exit_at_end},
         {"end_idle_s", c.end_idle_s}}},
+      {"realtime",
+       {{"policy", c.sched_policy == hal::lnx::SchedPolicy::Fifo ? "fifo" : "other"},
+        {"priority", c.sched_priority},
+        {"lock_memory", c.lock_memory},
+        {"cpu", c.cpu}}},
   };
+}
+
+hal::lnx::RealtimeConfig realtime_config(const GyrodConfig& c) {
+  hal::lnx::RealtimeConfig r;
+  r.policy = c.sched_policy;
+  r.priority = static_cast<int>(c.sched_priority);
+  r.lock_memory = c.lock_memory;
+  r.cpu = c.cpu;
+  return r;
 }
 
 fw::PipelineConfig pipeline_config(const GyrodConfig& c) {

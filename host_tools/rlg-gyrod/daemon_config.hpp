@@ -14,6 +14,7 @@
 
 #include "rlg/fw/can_protocol.hpp"
 #include "rlg/fw/pipeline_config.hpp"
+#include "rlg/hal/linux/realtime.hpp"
 
 namespace rlg::gyrod {
 
@@ -57,7 +58,15 @@ struct GyrodConfig {
   double exit_after_s = 0;                   ///< stop after this long (0: run until SIGTERM)
   bool exit_at_end = false;                  ///< stop at the end of the data
   double end_idle_s = 1.0;                   ///< "end of data": no block for this long after data flowed, or NOT_RUNNING
+  // realtime: the sample thread (hal/linux/realtime.hpp), applied before sampling starts
+  hal::lnx::SchedPolicy sched_policy = hal::lnx::SchedPolicy::Other;  ///< "other": the scheduling it was started with
+  std::uint32_t sched_priority = 0;          ///< SCHED_FIFO priority 1..99 (0 with "other")
+  bool lock_memory = false;                  ///< prefault, then mlockall(MCL_CURRENT | MCL_FUTURE)
+  int cpu = -1;                              ///< pin the sample thread to this CPU; -1: not pinned
 };
+
+/// The real-time request of a configuration.
+hal::lnx::RealtimeConfig realtime_config(const GyrodConfig& c);
 
 /// Where values came from, for error messages: JSON path -> option name.
 using Origins = std::map<std::string, std::string>;

@@ -62,7 +62,8 @@ int main(int argc, char** argv) {
   };
   std::string spi_device, gpio_chip, can_if, calibration, records, sync, log_prefix = "auto";
   std::int64_t spi_speed = 0, watermark = 0, sample_rate = 0, bits = 0, gpio_line = 0, bitrate = 0, data_bitrate = 0, boxcar = 0;
-  std::int64_t estimate = 0, estimate_slices = 0, max_message = 0;
+  std::int64_t estimate = 0, estimate_slices = 0, max_message = 0, priority = 0, cpu = 0;
+  std::string sched;
   double dither = 0, output_rate = 0, exit_after = 0, end_idle = 0, stats = 0, flush = 0;
   bool can_fd = false, can_classic = false, exit_at_end = false, check_config = false, debug = false;
   over("--spi-device", "adc.spi_device", spi_device, "spidev node of the ADC front end, e.g. /dev/spidev0.0");
@@ -92,6 +93,14 @@ int main(int argc, char** argv) {
   auto* end_flag = app.add_flag("--exit-at-end", exit_at_end, "stop at the end of the data: NOT_RUNNING, or no block for run.end_idle_s (tests)");
   over("--end-idle", "run.end_idle_s", end_idle, "--exit-at-end: seconds without a block that mean the end");
   over("--flush-timeout", "run.flush_timeout_s", flush, "at stop, seconds to go on sending queued frames");
+  over("--sched", "realtime.policy", sched, "sample thread's scheduling: fifo (SCHED_FIFO at --priority) or other (as started)")
+      ->check(CLI::IsMember({"fifo", "other"}));
+  over("--priority", "realtime.priority", priority, "SCHED_FIFO priority of the sample thread [1, 99]");
+  bool mlock_on = false, mlock_off = false;
+  auto* mlock_flag = app.add_flag("--mlockall", mlock_on, "prefault and lock all memory, current and future (realtime.lock_memory = true)");
+  auto* no_mlock_flag = app.add_flag("--no-mlockall", mlock_off, "do not lock memory (realtime.lock_memory = false)");
+  mlock_flag->excludes(no_mlock_flag);
+  over("--cpu", "realtime.cpu", cpu, "pin the sample thread to this CPU (-1: not pinned)");
   app.add_flag("--check-config", check_config, "print the resolved configuration and the CAN bus load, then exit (0 valid, 2 invalid)");
   app.add_option("--log-prefix", log_prefix, "sd-daemon priority prefixes on log lines: auto (when stderr is not a terminal), always, never")
       ->check(CLI::IsMember({"auto", "always", "never"}))
@@ -119,6 +128,10 @@ int main(int argc, char** argv) {
     if (can_fd || can_classic) {
       set_path(doc, "can.frames", can_fd ? "fd" : "classic");
       origins["can.frames"] = can_fd ? "--can-fd" : "--can-classic";
+    }
+    if (mlock_on || mlock_off) {
+      set_path(doc, "realtime.lock_memory", mlock_on);
+      origins["realtime.lock_memory"] = mlock_on ? "--mlockall" : "--no-mlockall";
     }
     if (end_flag->count() > 0) {
       set_path(doc, "run.exit_at_end", true);
@@ -168,7 +181,7 @@ int main(int argc, char** argv) {
     dc.line = cfg.gpio_line;
     rlg::hal::lnx::DataReady drdy(rlg::hal::lnx::make_gpiod_backend(), dc);
     const auto port = rlg::hal::lnx::make_socketcan_port();
-    Devices dev{*spi, drdy, *port, rlg::hal::lnx::steady_clock()};
+    Devices dev{*spi, drdy, *port, rlg::hal::lnx::steady_clock(), nullptr, {}};
     return run_daemon(cfg, pcfg, dev, log, g_stop);
   } catch (const std::exception& e) {
     log.error("{}", e.what());

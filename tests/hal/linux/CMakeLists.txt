@@ -16,6 +16,7 @@ rlg_linux_test(test_adc_source test_adc_source.cpp)
 target_link_libraries(test_adc_source PRIVATE rlg::sim rlg_hal_sim rlg_host)
 rlg_linux_test(test_data_ready test_data_ready.cpp)
 rlg_linux_test(test_can_link test_can_link.cpp)
+rlg_linux_test(test_realtime test_realtime.cpp)
 
 # One test program per libgpiod variant built (a program can hold only one).
 get_property(variants GLOBAL PROPERTY RLG_GPIOD_VARIANTS)
@@ -48,6 +49,15 @@ if(TARGET rlg-gyrod)
            COMMAND sh -c "$<TARGET_FILE:rlg-gyrod> --bits 20 2>&1; test $? -eq 2")
   set_tests_properties(rlg_gyrod.bad_option_value PROPERTIES
     PASS_REGULAR_EXPRESSION "^<3>invalid configuration: adc.bits \\(from --bits\\): 20 is out of range \\[8, 16\\]")
+  # The real-time options land in their fields (what the unit's ExecStart passes).
+  add_test(NAME rlg_gyrod.realtime_options
+           COMMAND rlg-gyrod --check-config --sched fifo --priority 50 --mlockall --cpu 1)
+  set_tests_properties(rlg_gyrod.realtime_options PROPERTIES
+    PASS_REGULAR_EXPRESSION "\"realtime\": {\n *\"cpu\": 1,\n *\"lock_memory\": true,\n *\"policy\": \"fifo\",\n *\"priority\": 50")
+  add_test(NAME rlg_gyrod.fifo_without_priority
+           COMMAND sh -c "$<TARGET_FILE:rlg-gyrod> --sched fifo 2>&1; test $? -eq 2")
+  set_tests_properties(rlg_gyrod.fifo_without_priority PROPERTIES
+    PASS_REGULAR_EXPRESSION "realtime.priority: SCHED_FIFO needs a priority")
   add_test(NAME rlg_gyrod.missing_config_file
            COMMAND sh -c "$<TARGET_FILE:rlg-gyrod> -c ${out}/no-such.json 2>&1; test $? -eq 2")
   set_tests_properties(rlg_gyrod.missing_config_file PROPERTIES

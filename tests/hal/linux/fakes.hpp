@@ -3,10 +3,12 @@
 // SpiBus interface with its DRDY line, and a scriptable CAN port.
 #pragma once
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "rlg/hal/linux/can_link.hpp"
 #include "rlg/hal/linux/clock.hpp"
 #include "rlg/hal/linux/data_ready.hpp"
+#include "rlg/hal/linux/realtime.hpp"
 #include "rlg/hal/linux/spi_bus.hpp"
 
 namespace rlg::test {
@@ -55,6 +58,8 @@ class FakeFrontEnd final : public SpiBus {
   std::size_t fifo_blocks = 4;          ///< FIFO depth in blocks: producing into a full FIFO overruns
   std::uint64_t total_pairs = ~0ULL;    ///< the stream ends after this many (then no more blocks)
   std::size_t max_message = 0;          ///< reported max_message_bytes()
+  /// What FIFO_DEPTH reads (unset: fifo_blocks; 0: a front end without the register).
+  std::optional<std::uint16_t> fifo_depth_register;
 
   // ---- fault injection (applied to the next block closed / delivered) ----
   std::uint32_t drop_next_blocks = 0;   ///< lose this many blocks as an overrun would
@@ -139,6 +144,7 @@ class FakeFrontEnd final : public SpiBus {
         case hal::wire::kRegWatermark: v = watermark; break;
         case hal::wire::kRegBits: v = bits; break;
         case hal::wire::kRegRateKhz: v = rate_khz; break;
+        case hal::wire::kRegFifoDepth: v = fifo_depth_register ? *fifo_depth_register : static_cast<std::uint16_t>(fifo_blocks); break;
         default: break;
       }
       log.push_back({op, addr, v});
@@ -289,6 +295,75 @@ class FakeCanPort final : public CanPort {
 
  private:
   bool open_ = false;
+};
+
+/// The real-time system calls on a scripted process: what the thread's
+/// affinity, scheduling and memory lock are, which calls fail with which
+/// errno, and the limits and capabilities the refusals name.
+class FakeRealtimeOs final : public RealtimeOs {
+ public:
+  // ---- the process ----
+  std::vector<int> allowed{0, 1};   ///< CPUs the thread may use (the cgroup / machine)
+  std::vector<int> cpus{0, 1};      ///< its affinity now
+  int policy = 0, priority = 0;     ///< SCHED_OTHER
+  bool locked = false;
+  bool heap_reserved = false;
+  std::uint64_t rtprio = 0, memlock = 8ULL << 20;
+  bool cap_sys_nice = false, cap_ipc_lock = false;
+  // ---- scripted failures (errno; 0 = the call succeeds) ----
+  int set_affinity_error = 0, set_scheduler_error = 0, lock_error = 0, reserve_error = 0, restore_scheduler_error = 0;
+  std::vector<std::string> calls;
+
+  int get_affinity(std::vector<int>& out) override {
+    out = cpus;
+    return 0;
+  }
+  int set_affinity(const std::vector<int>& c) override {
+    calls.push_back("set_affinity");
+    if (set_affinity_error != 0) return set_affinity_error;
+    for (const int x : c) {
+      if (std::find(allowed.begin(), allowed.end(), x) == allowed.end()) return EINVAL;
+    }
+    cpus = c;
+    return 0;
+  }
+  int get_scheduler(int& p, int& prio) override {
+    p = policy;
+    prio = priority;
+    return 0;
+  }
+  int set_scheduler(int p, int prio) override {
+    calls.push_back("set_scheduler " + std::to_string(p) + " " + std::to_string(prio));
+    if (p != 0 && set_scheduler_error != 0) return set_scheduler_error;
+    if (p == 0 && restore_scheduler_error != 0) return restore_scheduler_error;
+    policy = p;
+    priority = prio;
+    return 0;
+  }
+  int lock_all() override {
+    calls.push_back("lock_all");
+    if (lock_error != 0) return lock_error;
+    locked = true;
+    return 0;
+  }
+  int unlock_all() override {
+    calls.push_back("unlock_all");
+    locked = false;
+    return 0;
+  }
+  int reserve_heap(std::size_t) override {
+    calls.push_back("reserve_heap");
+    if (reserve_error != 0) return reserve_error;
+    heap_reserved = true;
+    return 0;
+  }
+  std::uint64_t rlimit_rtprio() override { return rtprio; }
+  std::uint64_t rlimit_memlock() override { return memlock; }
+  bool has_cap_sys_nice() override { return cap_sys_nice; }
+  bool has_cap_ipc_lock() override { return cap_ipc_lock; }
+  std::uint64_t mapped_bytes() override { return 120ULL << 20; }
+  std::uint64_t locked_bytes() override { return locked ? 30ULL << 20 : 0; }
+  int sched_fifo_max() override { return 99; }
 };
 
 }  // namespace rlg::test

@@ -82,7 +82,8 @@ TEST(SpidevAdcSource, StartUpSequenceOfTheWireDoc) {
   using T = FakeFrontEnd::Transaction;
   const std::vector<T> want = {{wire::kOpRead, wire::kRegId, 0x524C},        {wire::kOpRead, wire::kRegBits, 14},
                                {wire::kOpRead, wire::kRegRateKhz, 2000},     {wire::kOpWrite, wire::kRegWatermark, 512},
-                               {wire::kOpRead, wire::kRegWatermark, 512},    {wire::kOpWrite, wire::kRegCtrl, wire::kCtrlFifoReset},
+                               {wire::kOpRead, wire::kRegWatermark, 512},    {wire::kOpRead, wire::kRegFifoDepth, 4},
+                               {wire::kOpWrite, wire::kRegCtrl, wire::kCtrlFifoReset},
                                {wire::kOpWrite, wire::kRegCtrl, wire::kCtrlRun}};
   ASSERT_EQ(rig.fe.log.size(), want.size());
   for (std::size_t i = 0; i < want.size(); ++i) {
@@ -91,6 +92,7 @@ TEST(SpidevAdcSource, StartUpSequenceOfTheWireDoc) {
     EXPECT_EQ(rig.fe.log[i].value, want[i].value) << i;
   }
   EXPECT_TRUE(rig.fe.running());
+  EXPECT_EQ(rig.src->fifo_depth(), 4) << "FIFO_DEPTH as read at start-up";
   EXPECT_EQ(rig.src->stop(), 0);
   EXPECT_FALSE(rig.fe.running());
 }

@@ -5,6 +5,7 @@
 // reported in the node status frame; SIGTERM flushes the queue; start-up
 // failures give their exit codes.
 #include <gtest/gtest.h>
+#include <sched.h>
 
 #include <fstream>
 #include <memory>
@@ -71,6 +72,7 @@ struct Rig {
   std::atomic<bool> stop{false};
   std::function<void(Rig&)> on_send;   ///< called before each frame is sent
   std::function<void(Rig&)> on_block;  ///< called when the front end closes a block
+  rlg::hal::lnx::RealtimeOs* rt_os = nullptr;  ///< null: the real system calls
 
   explicit Rig(const rlg::sim::Scenario& s)
       : sim(s),
@@ -90,7 +92,7 @@ struct Rig {
   Outcome run(const GyrodConfig& cfg) {
     Outcome out;
     Logger log([&out](Priority p, const std::string& line) { out.log.push_back(std::to_string(static_cast<int>(p)) + " " + line); });
-    Devices dev{fe, drdy, port, clock};
+    Devices dev{fe, drdy, port, clock, rt_os, {}};
     const std::function<int(const can::Frame&)> user = port.send_result;
     port.send_result = [&, user](const can::Frame& f) {
       if (on_send) on_send(*this);
@@ -324,7 +326,7 @@ TEST(Gyrod, StartUpFailuresHaveTheirExitCodes) {
     } failing(rig.fe, rig.clock);
     Outcome out;
     Logger log([&out](Priority p, const std::string& line) { out.log.push_back(std::to_string(static_cast<int>(p)) + " " + line); });
-    Devices dev{failing, rig.drdy, rig.port, rig.clock};
+    Devices dev{failing, rig.drdy, rig.port, rig.clock, nullptr, {}};
     const auto t0 = rig.clock.now();
     const int rc = run_daemon(cfg, pipeline_config(cfg), dev, log, rig.stop, &out.summary);
     EXPECT_EQ(rc, kExitDeviceLost);
@@ -372,3 +374,132 @@ TEST(Gyrod, CommandsFromTheBusAreAnsweredAndApplied) {
 }
 
 }  // namespace
+
+namespace rt_tests {
+
+using rlg::test::FakeRealtimeOs;
+
+bool wrote_run(const FakeFrontEnd& fe) {
+  for (const auto& t : fe.log) {
+    if (t.op == rlg::hal::wire::kOpWrite && t.addr == rlg::hal::wire::kRegCtrl && (t.value & rlg::hal::wire::kCtrlRun)) return true;
+  }
+  return false;
+}
+
+TEST(Gyrod, RefusedRealtimeSettingExitsFiveBeforeSamplingWithNothingApplied) {
+  const rlg::sim::Scenario s = paper(0.3);
+  GyrodConfig cfg = base_config();
+  cfg.sched_policy = rlg::hal::lnx::SchedPolicy::Fifo;
+  cfg.sched_priority = 70;
+  cfg.lock_memory = true;
+  cfg.cpu = 1;
+  FakeRealtimeOs os;
+  os.lock_error = ENOMEM;  // RLIMIT_MEMLOCK too small, no CAP_IPC_LOCK
+  Rig rig(s);
+  rig.rt_os = &os;
+  const Outcome run = rig.run(cfg);
+  EXPECT_EQ(run.rc, kExitRealtime);
+  EXPECT_TRUE(run.log_has("3 real-time settings refused: realtime.lock_memory: mlockall(MCL_CURRENT | MCL_FUTURE) refused"));
+  EXPECT_TRUE(run.log_has("RLIMIT_MEMLOCK is 8.0 MiB"));
+  EXPECT_TRUE(run.log_has("undone: scheduling back to SCHED_OTHER, CPU affinity back to 0-1"));
+  EXPECT_EQ(os.policy, SCHED_OTHER);
+  EXPECT_EQ(os.cpus, (std::vector<int>{0, 1}));
+  EXPECT_FALSE(os.locked);
+  EXPECT_FALSE(wrote_run(rig.fe)) << "sampling never started";
+  EXPECT_TRUE(rig.fe.log.empty()) << "the front end was not touched";
+  EXPECT_TRUE(run.sent.empty());
+  EXPECT_FALSE(rig.drdy.is_open()) << "devices closed again";
+}
+
+TEST(Gyrod, RealtimeSettingsHoldWhileSamplingAndAreUndoneAtTheEnd) {
+  const rlg::sim::Scenario s = paper(0.3);
+  GyrodConfig cfg = base_config();
+  cfg.sched_policy = rlg::hal::lnx::SchedPolicy::Fifo;
+  cfg.sched_priority = 70;
+  cfg.lock_memory = true;
+  cfg.cpu = 0;
+  FakeRealtimeOs os;
+  Rig rig(s);
+  rig.rt_os = &os;
+  int policy_while_sampling = -1;
+  bool locked_while_sampling = false;
+  rig.on_block = [&](Rig&) {
+    policy_while_sampling = os.policy;
+    locked_while_sampling = os.locked;
+  };
+  const Outcome run = rig.run(cfg);
+  EXPECT_EQ(run.rc, kExitOk);
+  EXPECT_EQ(policy_while_sampling, SCHED_FIFO);
+  EXPECT_TRUE(locked_while_sampling);
+  EXPECT_TRUE(run.log_has("5 sample thread: SCHED_FIFO priority 70, memory locked")) << "notice with what is in force";
+  EXPECT_EQ(os.policy, SCHED_OTHER) << "undone after the loop";
+  EXPECT_FALSE(os.locked);
+}
+
+TEST(Gyrod, FifoDepthBelowTheMinimumOfTheModeIsWarned) {
+  const rlg::sim::Scenario s = paper(0.2);
+  const auto need_other = rlg::hal::lnx::min_fifo_blocks(rlg::hal::lnx::kFifoBridgeOther, 2'000'000, 512);
+  const auto need_fifo = rlg::hal::lnx::min_fifo_blocks(rlg::hal::lnx::kFifoBridgeFifo, 2'000'000, 512);
+  ASSERT_GT(need_other, need_fifo) << "real-time scheduling needs the smaller FIFO";
+  {
+    Rig rig(s);
+    rig.fe.fifo_blocks = need_other;  // enough for default scheduling: no warning
+    const Outcome run = rig.run(base_config());
+    EXPECT_EQ(run.rc, kExitOk);
+    EXPECT_FALSE(run.log_has("below the"));
+    EXPECT_TRUE(run.log_has(fmt::format("front end FIFO: {} blocks of 512 pairs", need_other)));
+  }
+  {
+    Rig rig(s);
+    rig.fe.fifo_blocks = need_other - 1;
+    const Outcome run = rig.run(base_config());
+    EXPECT_EQ(run.rc, kExitOk) << "a warning, not a refusal";
+    EXPECT_TRUE(run.log_has(fmt::format("4 the front end's FIFO holds {} blocks of 512 pairs", need_other - 1)));
+    EXPECT_TRUE(run.log_has(fmt::format("below the {} blocks", need_other)));
+    EXPECT_TRUE(run.log_has("default scheduling needs"));
+  }
+  {
+    // The same FIFO is enough with SCHED_FIFO and locked memory.
+    Rig rig(s);
+    FakeRealtimeOs os;
+    rig.rt_os = &os;
+    rig.fe.fifo_blocks = need_fifo;
+    GyrodConfig cfg = base_config();
+    cfg.sched_policy = rlg::hal::lnx::SchedPolicy::Fifo;
+    cfg.sched_priority = 50;
+    cfg.lock_memory = true;
+    const Outcome run = rig.run(cfg);
+    EXPECT_FALSE(run.log_has("below the"));
+  }
+  {
+    Rig rig(s);
+    FakeRealtimeOs os;
+    rig.rt_os = &os;
+    rig.fe.fifo_blocks = need_fifo - 1;
+    GyrodConfig cfg = base_config();
+    cfg.sched_policy = rlg::hal::lnx::SchedPolicy::Fifo;
+    cfg.sched_priority = 50;
+    cfg.lock_memory = true;
+    const Outcome run = rig.run(cfg);
+    EXPECT_TRUE(run.log_has(fmt::format("below the {} blocks", need_fifo))) << "SCHED_FIFO's minimum";
+    EXPECT_TRUE(run.log_has("SCHED_FIFO with memory locked needs"));
+  }
+  {
+    // A front end without the register: said once, no warning.
+    Rig rig(s);
+    rig.fe.fifo_depth_register = 0;
+    const Outcome run = rig.run(base_config());
+    EXPECT_EQ(run.rc, kExitOk);
+    EXPECT_TRUE(run.log_has("5 the front end does not report its FIFO depth (FIFO_DEPTH reads 0)"));
+  }
+}
+
+TEST(Gyrod, MinFifoBlocksIsOneBlockPlusTheBridgedTimeRoundedUp) {
+  using rlg::hal::lnx::min_fifo_blocks;
+  EXPECT_EQ(min_fifo_blocks(std::chrono::microseconds(256), 2'000'000, 512), 2U);
+  EXPECT_EQ(min_fifo_blocks(std::chrono::microseconds(257), 2'000'000, 512), 3U);
+  EXPECT_EQ(min_fifo_blocks(std::chrono::microseconds(0), 2'000'000, 512), 1U);
+  EXPECT_EQ(min_fifo_blocks(std::chrono::microseconds(10'000), 1'000'000, 100), 101U);
+}
+
+}  // namespace rt_tests

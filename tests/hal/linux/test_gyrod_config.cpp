@@ -153,3 +153,24 @@ TEST(GyrodConfig, BusLoadOfTheRecordTraffic) {
 }
 
 }  // namespace
+
+TEST(GyrodConfig, RealtimeSection) {
+  const GyrodConfig c = parse_config({{"realtime", {{"policy", "fifo"}, {"priority", 80}, {"lock_memory", true}, {"cpu", 1}}}});
+  EXPECT_EQ(c.sched_policy, rlg::hal::lnx::SchedPolicy::Fifo);
+  EXPECT_EQ(c.sched_priority, 80U);
+  EXPECT_TRUE(c.lock_memory);
+  EXPECT_EQ(c.cpu, 1);
+  const rlg::hal::lnx::RealtimeConfig r = realtime_config(c);
+  EXPECT_EQ(r.policy, rlg::hal::lnx::SchedPolicy::Fifo);
+  EXPECT_EQ(r.priority, 80);
+  EXPECT_TRUE(r.lock_memory);
+  EXPECT_EQ(r.cpu, 1);
+  EXPECT_EQ(to_json(parse_config(to_json(c))), to_json(c));
+  EXPECT_EQ(error_of({{"realtime", {{"policy", "fifo"}}}}),
+            "realtime.priority: SCHED_FIFO needs a priority in [1, 99] (realtime.policy is \"fifo\")");
+  EXPECT_EQ(error_of({{"realtime", {{"priority", 10}}}}),
+            "realtime.priority: 10 is a SCHED_FIFO priority, but realtime.policy is \"other\" (set it to \"fifo\", or the priority to 0)");
+  EXPECT_NE(error_of({{"realtime", {{"priority", 100}, {"policy", "fifo"}}}}).find("realtime.priority"), std::string::npos);
+  EXPECT_NE(error_of({{"realtime", {{"policy", "rr"}}}}).find("realtime.policy"), std::string::npos);
+  EXPECT_NE(error_of({{"realtime", {{"cpu", -2}}}}).find("realtime.cpu"), std::string::npos);
+}

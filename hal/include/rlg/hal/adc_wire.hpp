@@ -34,6 +34,10 @@ inline constexpr std::uint8_t kRegWatermark = 0x02;
 inline constexpr std::uint8_t kRegBits = 0x03;
 inline constexpr std::uint8_t kRegRateKhz = 0x04;
 inline constexpr std::uint8_t kRegOverruns = 0x05;
+/// Read-only: whole blocks of the current WATERMARK the FIFO holds before it
+/// overflows (a FIFO of P pairs: floor(P / WATERMARK)); 0 from a front end
+/// that predates the register (unknown addresses read 0): depth unknown.
+inline constexpr std::uint8_t kRegFifoDepth = 0x06;
 
 inline constexpr std::uint16_t kIdValue = 0x524C;  ///< "RL"
 inline constexpr std::uint16_t kCtrlRun = 1U << 0;

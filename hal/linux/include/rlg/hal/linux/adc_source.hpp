@@ -37,6 +37,18 @@ struct AdcConfig {
 /// Largest watermark whose frame and opcode fit `max_message_bytes`.
 std::uint32_t max_watermark(std::size_t max_message_bytes);
 
+/// The host's worst wake-up latency (DRDY rise to the start of the block
+/// read) measured under load for each scheduling of the sample thread, with
+/// the margin hal/adc-wire-protocol.md states ("FIFO depth"): the time the
+/// front end's FIFO must bridge.
+inline constexpr std::chrono::microseconds kFifoBridgeOther{40'000};  ///< SCHED_OTHER
+inline constexpr std::chrono::microseconds kFifoBridgeFifo{2'000};    ///< SCHED_FIFO + mlockall
+
+/// The smallest FIFO, in blocks of `watermark` pairs at `sample_rate_hz`,
+/// that bridges `bridge`: one block when DRDY rises, plus every block that
+/// closes before the host starts reading (1 + ceil(bridge / block period)).
+std::uint32_t min_fifo_blocks(std::chrono::microseconds bridge, std::uint32_t sample_rate_hz, std::uint32_t watermark);
+
 /// The block bookkeeping (wire::BlockCounts, shared with the STM32H7 port:
 /// blocks, lost_blocks, crc_errors, range_errors, spurious_reads,
 /// not_running, overrun_flags, clip_flags, sample_gaps, index_mismatches)
@@ -64,7 +76,8 @@ class SpidevAdcSource {
   SpidevAdcSource(SpiBus& bus, DataReady& drdy, AdcConfig cfg);
 
   /// The start-up sequence: read ID, BITS, RATE_KHZ and refuse a mismatch;
-  /// write WATERMARK (and read it back), CTRL = FIFO_RESET, CTRL = RUN.
+  /// write WATERMARK (and read it back), read FIFO_DEPTH (fifo_depth()),
+  /// CTRL = FIFO_RESET, CTRL = RUN.
   /// Return: true, or false with the reason in `error`.
   bool start(std::string& error);
   /// CTRL = 0 (sampling off). Return: 0 or the SPI errno.
@@ -89,6 +102,9 @@ class SpidevAdcSource {
   int read_register(std::uint8_t addr, std::uint16_t& value);
   int write_register(std::uint8_t addr, std::uint16_t value);
   std::chrono::nanoseconds wait_timeout() const { return timeout_; }
+  /// The FIFO_DEPTH register as start() read it: blocks the front end's
+  /// FIFO holds at the configured watermark; 0 when it does not say.
+  std::uint16_t fifo_depth() const { return fifo_depth_; }
 
  private:
   /// Read and check one frame; on success the block is in block_.
@@ -108,6 +124,7 @@ class SpidevAdcSource {
   AdcCounters counters_;             ///< this binding's own counts (the tracker's are merged in counters())
   AdcEvent last_event_ = AdcEvent::Timeout;
   std::string last_error_;
+  std::uint16_t fifo_depth_ = 0;
 };
 static_assert(AdcSource<SpidevAdcSource>);
 
