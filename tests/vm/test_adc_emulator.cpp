@@ -109,6 +109,7 @@ TEST(AdcDevice, Registers) {
   EXPECT_EQ(read_reg(r.dev, Register::kRateKhz), 2000);
   EXPECT_EQ(read_reg(r.dev, Register::kWatermark), 512);
   EXPECT_EQ(read_reg(r.dev, Register::kOverruns), 0);
+  EXPECT_EQ(read_reg(r.dev, Register::kFifoDepth), 0) << "paced: no FIFO depth to report";
   write_reg(r.dev, Register::kWatermark, 15);    // below the range
   write_reg(r.dev, Register::kWatermark, 1017);  // above it
   write_reg(r.dev, Register::kId, 0x1234);       // read-only
@@ -149,6 +150,13 @@ TEST(AdcDevice, PacedStreamOneDrdyEdgePerBlock) {
   ASSERT_EQ(r.drdy.size(), 41U);
   for (std::size_t i = 0; i < r.drdy.size(); ++i) EXPECT_EQ(r.drdy[i], i % 2 == 0);
   EXPECT_EQ(r.dev.stats().drdy_rises, 21U);
+}
+
+TEST(AdcDevice, ClockedFifoReportsItsDepth) {
+  AdcDevice::Config cfg;
+  cfg.fifo_blocks = 6;
+  Rig r(cfg);
+  EXPECT_EQ(read_reg(r.dev, Register::kFifoDepth), 6);
 }
 
 TEST(AdcDevice, InjectedDropIsACounterAndIndexJumpWithOverrun) {

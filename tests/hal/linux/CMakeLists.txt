@@ -32,6 +32,29 @@ if(TARGET rlg_gyrod_core)
   rlg_linux_test(test_gyrod test_gyrod.cpp)
   target_link_libraries(test_gyrod PRIVATE rlg_gyrod_core rlg::sim rlg_hal_sim)
 endif()
+# The full-rate load test (issue 15): the daemon's block path at 2 MSPS on
+# this machine against an in-process front-end emulator (the VM test's
+# device model, clocked from CLOCK_MONOTONIC), under stress-ng, once with
+# default scheduling and once with SCHED_FIFO + mlockall (skipped, exit 77,
+# when not permitted). 20 s per mode here; the README gives the 10-minute
+# command and its result. It asserts accounting (every block, every flag,
+# every record), not latency, so a loaded CI machine only loses blocks.
+if(TARGET rlg_gyrod_core)
+  find_package(Threads REQUIRED)
+  add_executable(rlg-gyrod-load load/gyrod_load.cpp load/emulated_front_end.cpp)
+  target_include_directories(rlg-gyrod-load PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/load)
+  target_link_libraries(rlg-gyrod-load PRIVATE rlg_gyrod_core rlg_vm_adc_model rlg::sim CLI11::CLI11 fmt::fmt
+                        nlohmann_json::nlohmann_json Threads::Threads)
+  rlg_project_options(rlg-gyrod-load)
+  target_compile_options(rlg-gyrod-load PRIVATE -Wno-old-style-cast -Wno-conversion -Wno-double-promotion)
+  foreach(mode default fifo)
+    add_test(NAME gyrod_load_20s.${mode} COMMAND rlg-gyrod-load --duration 20 --modes ${mode} --fifo-blocks 4
+                                                 --json ${CMAKE_CURRENT_BINARY_DIR}/gyrod_load_20s_${mode}.json)
+    # RUN_SERIAL: it loads every core on purpose, and other tests would disturb it.
+    set_tests_properties(gyrod_load_20s.${mode} PROPERTIES LABELS "load" RUN_SERIAL TRUE TIMEOUT 180
+                         SKIP_RETURN_CODE 77)
+  endforeach()
+endif()
 if(TARGET test_gyrod_config)
   target_compile_definitions(test_gyrod_config PRIVATE RLG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

@@ -77,6 +77,7 @@ std::uint16_t AdcDevice::read_register_locked(std::uint8_t addr) const {
     case Register::kBits: return static_cast<std::uint16_t>(cfg_.bits);
     case Register::kRateKhz: return cfg_.rate_khz;
     case Register::kOverruns: return overruns_;
+    case Register::kFifoDepth: return static_cast<std::uint16_t>(std::min<std::uint32_t>(cfg_.fifo_blocks, 0xFFFF));
   }
   return 0x0000;  // unknown address
 }

@@ -23,6 +23,7 @@ enum class Register : std::uint8_t {
   kBits = 0x03,       ///< r, ADC resolution in bits
   kRateKhz = 0x04,    ///< r, sample rate in kHz
   kOverruns = 0x05,   ///< r, FIFO overruns since FIFO_RESET, saturating
+  kFifoDepth = 0x06,  ///< r, blocks the FIFO holds at the current WATERMARK (0: unknown, the paced mode)
 };
 
 inline constexpr std::uint16_t kIdValue = 0x524C;
