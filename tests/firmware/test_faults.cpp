@@ -157,3 +157,69 @@ TEST(Faults, MissingAndRepeatedBlocksAreFlaggedInTheirRecordOnly) {
     EXPECT_EQ((r.status & sb::kSampleGap) != 0, gap_here) << r.sequence;
   }
 }
+
+namespace {
+
+/// The simulator's stream in 1000-pair blocks with the samples [a, b) lost.
+class GapSource {
+ public:
+  GapSource(const sim::Scenario& s, std::uint64_t a, std::uint64_t b) : sim_(s), a_(a), b_(b) {}
+  hal::AdcRead read(std::span<std::int16_t> buf) {
+    for (;;) {
+      hal::AdcRead r;
+      r.first_sample = n_;
+      r.pairs = 1000;
+      sim_.generate(buf.first(2000));
+      n_ += 1000;
+      r.end = n_ >= kEnd;
+      if (r.first_sample >= a_ && r.first_sample < b_ && !r.end) continue;  // lost
+      return r;
+    }
+  }
+  double sample_rate_hz() const { return sim_.scenario().sample_rate_hz; }
+  int bits() const { return sim_.scenario().adc_bits; }
+  std::int64_t total_pairs() const { return -1; }
+
+ private:
+  static constexpr std::uint64_t kEnd = 12'000'000;
+  sim::Simulator sim_;
+  std::uint64_t a_, b_, n_ = 0;
+};
+static_assert(hal::AdcSource<GapSource>);
+
+/// Run with [a, b) lost; every record whose period [end - P, end) meets
+/// [a, b] (the missing samples and the one the stream resumes at) carries
+/// sample_gap, and no other.
+void expect_gap_flags(std::uint64_t a, std::uint64_t b, int want_flagged) {
+  const sim::Scenario s = paper(6);
+  auto st = std::make_unique<fw::PipelineState>();
+  std::vector<fw::OutputRecord> recs;
+  ASSERT_EQ(fw::pipeline_init(*st, test::config_for(s), fw::RecordSink{[](void* c, const fw::OutputRecord& r) {
+              static_cast<std::vector<fw::OutputRecord>*>(c)->push_back(r);
+            }, &recs}), fw::Status::Ok);
+  GapSource src(s, a, b);
+  std::vector<std::int16_t> buf(2 * fw::kMaxBlockSamples);
+  ASSERT_EQ(hal::run_blocks(src, *st, buf).status, fw::Status::Ok);
+  ASSERT_GE(recs.size(), 4u);
+  int flagged = 0;
+  for (const auto& r : recs) {
+    const std::uint64_t S = r.end_sample - 2'000'000, E = r.end_sample;
+    const bool spans = a < E && b >= S;
+    const bool has = (r.status & sb::kSampleGap) != 0;
+    flagged += has;
+    EXPECT_EQ(has, spans) << "record " << r.sequence << " samples " << S << ".." << E;
+  }
+  EXPECT_EQ(flagged, want_flagged);
+}
+
+}  // namespace
+
+TEST(Faults, GapEndingOnAPeriodBoundaryFlagsThePeriodItEmptiesAndTheOneItResumesIn) {
+  // 2 blocks lost just before the 4,000,000 boundary: the period [2M, 4M)
+  // misses them, the counter restarts in [4M, 6M).
+  expect_gap_flags(3'998'000, 4'000'000, 2);
+}
+
+TEST(Faults, GapOverSeveralPeriodsFlagsEveryPeriodItTouches) {
+  expect_gap_flags(4'500'000, 8'500'000, 3);
+}
