@@ -8,6 +8,19 @@ void record_status_init(RecordStatusState& st, std::uint32_t period_samples) {
   for (auto& v : st.status) v = 0;
   for (auto& v : st.crossings) v = 0;
   st.period_samples = period_samples;
+  for (auto& v : st.gap_from) v = 0;
+  for (auto& v : st.gap_until) v = 0;
+  st.gaps = 0;
+}
+
+void record_gap(RecordStatusState& st, std::uint64_t from, std::uint64_t until) {
+  if (st.gaps == RecordStatusState::kGaps) {
+    st.gap_until[st.gaps - 1] = until;  // merged: its periods are flagged too
+    return;
+  }
+  st.gap_from[st.gaps] = from;
+  st.gap_until[st.gaps] = until;
+  ++st.gaps;
 }
 
 void record_take(RecordStatusState& st, std::uint64_t end_sample, std::uint32_t& status, std::uint32_t& crossings) {
@@ -17,6 +30,19 @@ void record_take(RecordStatusState& st, std::uint64_t end_sample, std::uint32_t&
   crossings = st.crossings[slot];
   st.status[slot] = 0;
   st.crossings[slot] = 0;
+  // The period [end - P, end) against the pending gaps; a gap that resumed
+  // before `end` is behind every later period and goes.
+  const std::uint64_t start = end_sample >= st.period_samples ? end_sample - st.period_samples : 0;
+  std::uint32_t kept = 0;
+  for (std::uint32_t i = 0; i < st.gaps; ++i) {
+    if (st.gap_from[i] < end_sample && st.gap_until[i] >= start) status |= status_bits::kSampleGap;
+    if (st.gap_until[i] >= end_sample) {
+      st.gap_from[kept] = st.gap_from[i];
+      st.gap_until[kept] = st.gap_until[i];
+      ++kept;
+    }
+  }
+  st.gaps = kept;
 }
 
 bool record_make(RecordStatusState& st, const SyncOutput& o, std::uint32_t sequence, OutputRecord& r) {

@@ -98,14 +98,8 @@ bool step_block_boundary(PipelineState& st, const std::int16_t*& in, std::uint32
   if (first == st.n_next || st.n_next == 0) return true;
   if (first > st.n_next) {
     // Every period the gap touches: the ones that miss samples (from
-    // n_next) and the one it resumes in (first), where the counter
-    // restarts. A gap over more periods than the ring holds flags the last
-    // kSlots of them (the older ones have no slot of their own left).
-    const std::uint64_t P = st.records.period_samples;
-    std::uint64_t p0 = st.n_next / P;
-    const std::uint64_t p1 = first / P;
-    if (p1 - p0 >= RecordStatusState::kSlots) p0 = p1 - (RecordStatusState::kSlots - 1);
-    for (std::uint64_t p = p0; p <= p1; ++p) record_flag(st.records, p * P, status_bits::kSampleGap);
+    // n_next) and the one it resumes in (first), where the counter restarts.
+    record_gap(st.records, st.n_next, first);
   } else {
     record_flag(st.records, st.n_next, status_bits::kSampleGap);
   }

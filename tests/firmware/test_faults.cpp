@@ -163,7 +163,8 @@ namespace {
 /// The simulator's stream in 1000-pair blocks with the samples [a, b) lost.
 class GapSource {
  public:
-  GapSource(const sim::Scenario& s, std::uint64_t a, std::uint64_t b) : sim_(s), a_(a), b_(b) {}
+  GapSource(const sim::Scenario& s, std::uint64_t a, std::uint64_t b)
+      : sim_(s), a_(a), b_(b), end_(static_cast<std::uint64_t>(sim_.total_samples())) {}
   hal::AdcRead read(std::span<std::int16_t> buf) {
     for (;;) {
       hal::AdcRead r;
@@ -171,7 +172,7 @@ class GapSource {
       r.pairs = 1000;
       sim_.generate(buf.first(2000));
       n_ += 1000;
-      r.end = n_ >= kEnd;
+      r.end = n_ >= end_;
       if (r.first_sample >= a_ && r.first_sample < b_ && !r.end) continue;  // lost
       return r;
     }
@@ -181,9 +182,8 @@ class GapSource {
   std::int64_t total_pairs() const { return -1; }
 
  private:
-  static constexpr std::uint64_t kEnd = 12'000'000;
   sim::Simulator sim_;
-  std::uint64_t a_, b_, n_ = 0;
+  std::uint64_t a_, b_, end_, n_ = 0;
 };
 static_assert(hal::AdcSource<GapSource>);
 
@@ -222,4 +222,30 @@ TEST(Faults, GapEndingOnAPeriodBoundaryFlagsThePeriodItEmptiesAndTheOneItResumes
 
 TEST(Faults, GapOverSeveralPeriodsFlagsEveryPeriodItTouches) {
   expect_gap_flags(4'500'000, 8'500'000, 3);
+}
+
+TEST(Faults, GapOverMorePeriodsThanTheStatusRingFlagsEveryOne) {
+  // 100 records/s: 0.46 s lost touch 24 periods of 10 ms, more than the
+  // 16 status slots; every one of their records is flagged.
+  const sim::Scenario s = paper(1.0);
+  fw::PipelineConfig cfg = test::config_for(s);
+  cfg.output_rate_millihz = 100'000;
+  auto st = std::make_unique<fw::PipelineState>();
+  std::vector<fw::OutputRecord> recs;
+  ASSERT_EQ(fw::pipeline_init(*st, cfg, fw::RecordSink{[](void* c, const fw::OutputRecord& r) {
+              static_cast<std::vector<fw::OutputRecord>*>(c)->push_back(r);
+            }, &recs}), fw::Status::Ok);
+  const std::uint64_t a = 1'001'000, b = 1'461'000;
+  GapSource src(s, a, b);
+  std::vector<std::int16_t> buf(2 * fw::kMaxBlockSamples);
+  ASSERT_EQ(hal::run_blocks(src, *st, buf).status, fw::Status::Ok);
+  int flagged = 0;
+  for (const auto& r : recs) {
+    const std::uint64_t S = r.end_sample - 20'000, E = r.end_sample;
+    const bool spans = a < E && b >= S;
+    const bool has = (r.status & sb::kSampleGap) != 0;
+    flagged += has;
+    EXPECT_EQ(has, spans) << "record " << r.sequence << " samples " << S << ".." << E;
+  }
+  EXPECT_EQ(flagged, 24) << "1,000,000..1,480,000: periods 50..73";
 }

@@ -39,6 +39,8 @@ endif()
 # when not permitted). 20 s per mode here; the README gives the 10-minute
 # command and its result. It asserts accounting (every block, every flag,
 # every record), not latency, so a loaded CI machine only loses blocks.
+# Labelled slow too: the sanitizer preset leaves it out (real time under ASan
+# measures ASan).
 if(TARGET rlg_gyrod_core)
   find_package(Threads REQUIRED)
   add_executable(rlg-gyrod-load load/gyrod_load.cpp load/emulated_front_end.cpp)
@@ -51,7 +53,7 @@ if(TARGET rlg_gyrod_core)
     add_test(NAME gyrod_load_20s.${mode} COMMAND rlg-gyrod-load --duration 20 --modes ${mode} --fifo-blocks 4
                                                  --json ${CMAKE_CURRENT_BINARY_DIR}/gyrod_load_20s_${mode}.json)
     # RUN_SERIAL: it loads every core on purpose, and other tests would disturb it.
-    set_tests_properties(gyrod_load_20s.${mode} PROPERTIES LABELS "load" RUN_SERIAL TRUE TIMEOUT 180
+    set_tests_properties(gyrod_load_20s.${mode} PROPERTIES LABELS "load;slow" RUN_SERIAL TRUE TIMEOUT 180
                          SKIP_RETURN_CODE 77)
   endforeach()
 endif()

@@ -46,9 +46,22 @@ struct RecordStatusState {
   std::uint32_t status[kSlots];
   std::uint32_t crossings[kSlots];
   std::uint32_t period_samples;  ///< samples per output period
+  /// Sample gaps not yet behind the records: samples [gap_from, gap_until)
+  /// are missing and the stream resumed at gap_until. Kept as ranges, not
+  /// in the slots, because a gap may span more periods than the ring has
+  /// (the records of those periods still come out, and each is flagged).
+  static constexpr std::uint32_t kGaps = 4;
+  std::uint64_t gap_from[kGaps];
+  std::uint64_t gap_until[kGaps];
+  std::uint32_t gaps;            ///< ranges in use
 };
 
 void record_status_init(RecordStatusState& st, std::uint32_t period_samples);
+
+/// Samples [from, until) are missing (the stream resumes at `until`): every
+/// period that meets [from, until] gets status_bits::kSampleGap when its
+/// record is taken. More gaps than kGaps pending at once merge into the last.
+void record_gap(RecordStatusState& st, std::uint64_t from, std::uint64_t until);
 
 /// Raise `bits` in the period that holds stream sample `sample` (no bits:
 /// nothing to do, and no 64-bit division on a target without one).
