@@ -56,6 +56,12 @@ if(TARGET rlg_gyrod_core)
     set_tests_properties(gyrod_load_20s.${mode} PROPERTIES LABELS "load;slow" RUN_SERIAL TRUE TIMEOUT 180
                          SKIP_RETURN_CODE 77)
   endforeach()
+  # Without the privilege the real-time mode is skipped (77) with the reason:
+  # shown by dropping root's to nobody's (needs root to drop them).
+  add_test(NAME gyrod_load.fifo_skipped_without_privilege
+           COMMAND sh -c "if [ \"$(id -u)\" -ne 0 ] || ! command -v setpriv >/dev/null; then echo 'needs root and setpriv to drop the privilege'; exit 77; fi; setpriv --reuid=65534 --regid=65534 --clear-groups --inh-caps=-all --bounding-set=-all $<TARGET_FILE:rlg-gyrod-load> -d 1 -m fifo --no-stress --loop-s 0.5; test $? -eq 77")
+  set_tests_properties(gyrod_load.fifo_skipped_without_privilege PROPERTIES LABELS "load" SKIP_RETURN_CODE 77
+    PASS_REGULAR_EXPRESSION "SKIPPED: SCHED_FIFO \\+ mlockall not permitted here: realtime.policy: SCHED_FIFO priority 50 refused \\(Operation not permitted\\): it needs CAP_SYS_NICE .*RLIMIT_RTPRIO >= 50 \\(it is 0\\)")
 endif()
 if(TARGET test_gyrod_config)
   target_compile_definitions(test_gyrod_config PRIVATE RLG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
