@@ -37,12 +37,15 @@ struct AdcConfig {
 /// Largest watermark whose frame and opcode fit `max_message_bytes`.
 std::uint32_t max_watermark(std::size_t max_message_bytes);
 
-/// The host's worst wake-up latency (DRDY rise to the start of the block
-/// read) measured under load for each scheduling of the sample thread, with
-/// the margin hal/adc-wire-protocol.md states ("FIFO depth"): the time the
-/// front end's FIFO must bridge.
-inline constexpr std::chrono::microseconds kFifoBridgeOther{40'000};  ///< SCHED_OTHER
-inline constexpr std::chrono::microseconds kFifoBridgeFifo{2'000};    ///< SCHED_FIFO + mlockall
+/// The time the front end's FIFO must bridge for each scheduling of the
+/// sample thread: the worst block age at its read (its close to the start
+/// of its read) that rlg-gyrod-load measured under stress-ng in 10-minute
+/// runs, times the margin of 2 hal/adc-wire-protocol.md states ("FIFO
+/// depth"), rounded up: 966 ms -> 2 s with default scheduling, 107 ms ->
+/// 250 ms with SCHED_FIFO + mlockall (on the shared 2-vCPU development
+/// machine, where the hypervisor's steal time sets the real-time figure).
+inline constexpr std::chrono::microseconds kFifoBridgeOther{2'000'000};  ///< SCHED_OTHER
+inline constexpr std::chrono::microseconds kFifoBridgeFifo{250'000};     ///< SCHED_FIFO + mlockall
 
 /// The smallest FIFO, in blocks of `watermark` pairs at `sample_rate_hz`,
 /// that bridges `bridge`: one block when DRDY rises, plus every block that
