@@ -184,11 +184,9 @@ int EmulatedFrontEnd::command_then_read(std::span<const std::uint8_t> command, s
 std::vector<BlockFate> EmulatedFrontEnd::fates() const {
   const std::uint64_t n = ticks_.load(std::memory_order_acquire);
   std::vector<BlockFate> v(n);
-  for (std::uint64_t i = 0; i < n; ++i) {
-    const auto f = static_cast<BlockFate>(fate_[i].load(std::memory_order_relaxed));
-    // Closed and still in the FIFO (never read) stays NotClosed... marked as such by the caller.
-    v[i] = f;
-  }
+  // A block closed but never read (still in the FIFO) reads NotClosed: the
+  // caller's check that every frame is Lost or Delivered catches it.
+  for (std::uint64_t i = 0; i < n; ++i) v[i] = static_cast<BlockFate>(fate_[i].load(std::memory_order_relaxed));
   return v;
 }
 
