@@ -103,7 +103,13 @@ void step_crossings(PipelineState& st) {
 /// when nothing of the block is left.
 bool step_block_boundary(PipelineState& st, const std::int16_t*& in, std::uint32_t& pairs, std::uint64_t& first) {
   if (first == st.n_next || st.n_next == 0) return true;
-  record_flag(st.records, first > st.n_next ? first : st.n_next, status_bits::kSampleGap);
+  if (first > st.n_next) {
+    // Every period the gap touches: the ones that miss samples (from
+    // n_next) and the one it resumes in (first), where the counter restarts.
+    record_gap(st.records, st.n_next, first);
+  } else {
+    record_flag(st.records, st.n_next, status_bits::kSampleGap);
+  }
   if (first < st.n_next) {
     const std::uint64_t skip = st.n_next - first;
     if (skip >= pairs) return false;

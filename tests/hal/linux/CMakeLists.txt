@@ -16,6 +16,7 @@ rlg_linux_test(test_adc_source test_adc_source.cpp)
 target_link_libraries(test_adc_source PRIVATE rlg::sim rlg_hal_sim rlg_host)
 rlg_linux_test(test_data_ready test_data_ready.cpp)
 rlg_linux_test(test_can_link test_can_link.cpp)
+rlg_linux_test(test_realtime test_realtime.cpp)
 
 # One test program per libgpiod variant built (a program can hold only one).
 get_property(variants GLOBAL PROPERTY RLG_GPIOD_VARIANTS)
@@ -30,6 +31,37 @@ if(TARGET rlg_gyrod_core)
   target_link_libraries(test_gyrod_config PRIVATE rlg_gyrod_core)
   rlg_linux_test(test_gyrod test_gyrod.cpp)
   target_link_libraries(test_gyrod PRIVATE rlg_gyrod_core rlg::sim rlg_hal_sim)
+endif()
+# The full-rate load test (issue 15): the daemon's block path at 2 MSPS on
+# this machine against an in-process front-end emulator (the VM test's
+# device model, clocked from CLOCK_MONOTONIC), under stress-ng, once with
+# default scheduling and once with SCHED_FIFO + mlockall (skipped, exit 77,
+# when not permitted). 20 s per mode here; the README gives the 10-minute
+# command and its result. It asserts accounting (every block, every flag,
+# every record), not latency, so a loaded CI machine only loses blocks.
+# Labelled slow too: the sanitizer preset leaves it out (real time under ASan
+# measures ASan).
+if(TARGET rlg_gyrod_core)
+  find_package(Threads REQUIRED)
+  add_executable(rlg-gyrod-load load/gyrod_load.cpp load/emulated_front_end.cpp)
+  target_include_directories(rlg-gyrod-load PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/load)
+  target_link_libraries(rlg-gyrod-load PRIVATE rlg_gyrod_core rlg_vm_adc_model rlg::sim CLI11::CLI11 fmt::fmt
+                        nlohmann_json::nlohmann_json Threads::Threads)
+  rlg_project_options(rlg-gyrod-load)
+  target_compile_options(rlg-gyrod-load PRIVATE -Wno-old-style-cast -Wno-conversion -Wno-double-promotion)
+  foreach(mode default fifo)
+    add_test(NAME gyrod_load_20s.${mode} COMMAND rlg-gyrod-load --duration 20 --modes ${mode} --fifo-blocks 4
+                                                 --json ${CMAKE_CURRENT_BINARY_DIR}/gyrod_load_20s_${mode}.json)
+    # RUN_SERIAL: it loads every core on purpose, and other tests would disturb it.
+    set_tests_properties(gyrod_load_20s.${mode} PROPERTIES LABELS "load;slow" RUN_SERIAL TRUE TIMEOUT 180
+                         SKIP_RETURN_CODE 77)
+  endforeach()
+  # Without the privilege the real-time mode is skipped (77) with the reason:
+  # shown by dropping root's to nobody's (needs root to drop them).
+  add_test(NAME gyrod_load.fifo_skipped_without_privilege
+           COMMAND sh -c "if [ \"$(id -u)\" -ne 0 ] || ! command -v setpriv >/dev/null; then echo 'needs root and setpriv to drop the privilege'; exit 77; fi; setpriv --reuid=65534 --regid=65534 --clear-groups --inh-caps=-all --bounding-set=-all $<TARGET_FILE:rlg-gyrod-load> -d 1 -m fifo --no-stress --loop-s 0.5; test $? -eq 77")
+  set_tests_properties(gyrod_load.fifo_skipped_without_privilege PROPERTIES LABELS "load" SKIP_RETURN_CODE 77
+    PASS_REGULAR_EXPRESSION "SKIPPED: SCHED_FIFO \\+ mlockall not permitted here: realtime.policy: SCHED_FIFO priority 50 refused \\(Operation not permitted\\): it needs CAP_SYS_NICE .*RLIMIT_RTPRIO >= 50 \\(it is 0\\)")
 endif()
 if(TARGET test_gyrod_config)
   target_compile_definitions(test_gyrod_config PRIVATE RLG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -48,6 +80,15 @@ if(TARGET rlg-gyrod)
            COMMAND sh -c "$<TARGET_FILE:rlg-gyrod> --bits 20 2>&1; test $? -eq 2")
   set_tests_properties(rlg_gyrod.bad_option_value PROPERTIES
     PASS_REGULAR_EXPRESSION "^<3>invalid configuration: adc.bits \\(from --bits\\): 20 is out of range \\[8, 16\\]")
+  # The real-time options land in their fields (what the unit's ExecStart passes).
+  add_test(NAME rlg_gyrod.realtime_options
+           COMMAND rlg-gyrod --check-config --sched fifo --priority 50 --mlockall --cpu 1)
+  set_tests_properties(rlg_gyrod.realtime_options PROPERTIES
+    PASS_REGULAR_EXPRESSION "\"realtime\": {\n *\"cpu\": 1,\n *\"lock_memory\": true,\n *\"policy\": \"fifo\",\n *\"priority\": 50")
+  add_test(NAME rlg_gyrod.fifo_without_priority
+           COMMAND sh -c "$<TARGET_FILE:rlg-gyrod> --sched fifo 2>&1; test $? -eq 2")
+  set_tests_properties(rlg_gyrod.fifo_without_priority PROPERTIES
+    PASS_REGULAR_EXPRESSION "realtime.priority: SCHED_FIFO needs a priority")
   add_test(NAME rlg_gyrod.missing_config_file
            COMMAND sh -c "$<TARGET_FILE:rlg-gyrod> -c ${out}/no-such.json 2>&1; test $? -eq 2")
   set_tests_properties(rlg_gyrod.missing_config_file PROPERTIES
