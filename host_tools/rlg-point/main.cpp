@@ -9,7 +9,9 @@
 //   rlg-point --version
 //
 // Exit codes: 0 done, 2 invalid input (the message names the field), 1 any other failure.
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <ctime>
 #include <cstdio>
 #include <filesystem>
@@ -321,7 +323,12 @@ int main(int argc, char** argv) {
   try {
     const json row = run_point(p, quiet);
     fmt::print("{}\n", row.dump());
-    std::fflush(stdout);
+    // The row is the point's whole result: a failed write (a closed pipe, a
+    // full disk) must not look like success to rlg-sweep.
+    if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+      fmt::print(stderr, "rlg-point: stdout: the result row could not be written: {}\n", std::strerror(errno));
+      return 1;
+    }
   } catch (const std::exception& e) {
     fmt::print(stderr, "rlg-point: {}\n", e.what());
     return 1;
