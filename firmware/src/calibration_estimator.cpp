@@ -12,7 +12,7 @@ void estimator_init(CalibrationEstimatorState& st, const EstimatorConfig& cfg) {
   if (st.cfg.sub_records < 2) st.cfg.sub_records = 2;
 }
 
-bool estimator_solve(const CovSums& s, double& a, double& b) {
+bool cov_regress(const CovSums& s, CovRegression& r) {
   if (s.n < 3) return false;
   const double n = static_cast<double>(s.n);
   // Sums are below 2^53, so these conversions are exact.
@@ -25,8 +25,21 @@ bool estimator_solve(const CovSums& s, double& a, double& b) {
   const double det = cyy * czz - cyz * cyz;
   const double scale = cyy + czz;
   if (!(scale > 0) || !(det > 1e-12 * scale * scale)) return false;
-  a = (czz * cxy - cyz * cxz) / det;
-  b = (cyy * cxz - cyz * cxy) / det;
+  r.mx = mx;
+  r.cxy = cxy;
+  r.cxz = cxz;
+  r.det = det;
+  r.scale = scale;
+  r.a = (czz * cxy - cyz * cxz) / det;
+  r.b = (cyy * cxz - cyz * cxy) / det;
+  return true;
+}
+
+bool estimator_solve(const CovSums& s, double& a, double& b) {
+  CovRegression r;
+  if (!cov_regress(s, r)) return false;
+  a = r.a;
+  b = r.b;
   // Back to the inputs' units: X in Q.16 counts, Y, Z in Q.8 sample units.
   a *= 1.0 / 256.0;
   b *= 1.0 / 256.0;

@@ -9,7 +9,8 @@ namespace rlg::fw {
 namespace {
 
 void clear_points(OrientationCheckState& st) {
-  st.n = st.x0 = st.x = st.y = st.z = st.xx = st.xy = st.xz = st.yy = st.yz = st.zz = 0;
+  st.points = CovSums{};
+  st.x0 = st.xx = 0;
 }
 
 /// |v| < 2^26: up to kMaxPoints (2^6) products stay below 2^58.
@@ -24,19 +25,13 @@ bool within(double ea, double eb, double ha, double hb, double cos_tol) {
 /// Solve the regression on the points so far; a verdict when it is sure
 /// enough. Returns true when it gave one.
 bool judge(OrientationCheckState& st) {
-  const double n = static_cast<double>(st.n);
-  const double mx = static_cast<double>(st.x) / n, my = static_cast<double>(st.y) / n, mz = static_cast<double>(st.z) / n;
-  const double cxx = static_cast<double>(st.xx) / n - mx * mx;
-  const double cyy = static_cast<double>(st.yy) / n - my * my;
-  const double cyz = static_cast<double>(st.yz) / n - my * mz;
-  const double czz = static_cast<double>(st.zz) / n - mz * mz;
-  const double cxy = static_cast<double>(st.xy) / n - mx * my;
-  const double cxz = static_cast<double>(st.xz) / n - mx * mz;
-  const double det = cyy * czz - cyz * cyz;
-  const double scale = cyy + czz;
-  if (!(scale > 0) || !(det > 1e-12 * scale * scale)) return false;
-  const double a = (czz * cxy - cyz * cxz) / det;  // Q.16 counts per Q.8 sample unit
-  const double b = (cyy * cxz - cyz * cxy) / det;
+  CovRegression g;
+  if (!cov_regress(st.points, g)) return false;
+  const double n = static_cast<double>(st.points.n);
+  const double cxx = static_cast<double>(st.xx) / n - g.mx * g.mx;
+  const double cxy = g.cxy, cxz = g.cxz, det = g.det, scale = g.scale;
+  const double a = g.a;  // Q.16 counts per Q.8 sample unit
+  const double b = g.b;
   // Residual variance per point (3 parameters) and the estimate's variance,
   // s^2 / n trace(C^-1) = s^2 / n (cyy + czz) / det.
   const double res = cxx - a * cxy - b * cxz;
@@ -79,24 +74,25 @@ bool judge(OrientationCheckState& st) {
 
 /// A complete point (X Q.16 counts, Y, Z Q.8 sample units).
 void add_point(OrientationCheckState& st, std::int64_t x, std::int64_t y, std::int64_t z) {
-  if (st.n == 0) st.x0 = x;
+  CovSums& p = st.points;
+  if (p.n == 0) st.x0 = x;
   const std::int64_t xc = x - st.x0;
   if (!small(xc) || !small(y) || !small(z)) {  // beyond the sums' range (the input changed a lot): start again
     clear_points(st);
     return;
   }
-  ++st.n;
-  st.x += xc;
-  st.y += y;
-  st.z += z;
+  ++p.n;
+  p.x += xc;
+  p.y += y;
+  p.z += z;
   st.xx += xc * xc;
-  st.xy += xc * y;
-  st.xz += xc * z;
-  st.yy += y * y;
-  st.yz += y * z;
-  st.zz += z * z;
-  if (st.n < OrientationCheckState::kMinPoints) return;
-  if (judge(st) || st.n >= OrientationCheckState::kMaxPoints) clear_points(st);
+  p.xy += xc * y;
+  p.xz += xc * z;
+  p.yy += y * y;
+  p.yz += y * z;
+  p.zz += z * z;
+  if (p.n < OrientationCheckState::kMinPoints) return;
+  if (judge(st) || p.n >= OrientationCheckState::kMaxPoints) clear_points(st);
 }
 
 }  // namespace

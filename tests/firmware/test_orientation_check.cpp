@@ -79,7 +79,7 @@ TEST(OrientationCheck, AMovingGyroGivesNoVerdictAndFlaggedSecondsAreLeftOut) {
     OutputRecord r{static_cast<std::uint32_t>(i), 0, 1 << 24, 1 << 28, -(1 << 28), 0, status_bits::kCounterSkip, 1};
     orientation_take_record(st, r);
   }
-  EXPECT_EQ(st.n, 0);
+  EXPECT_EQ(st.points.n, 0);
   // No calibration: inactive.
   CompensationConfig none = cal;
   none.enabled = false;

@@ -59,6 +59,15 @@ bool estimator_take_record(CalibrationEstimatorState& st, const OutputRecord& r,
 std::uint32_t estimator_status_bits(const CalibrationEstimatorState& st);
 
 /// Solve eqs. 7-8 from covariance sums; false if singular.
+/// The regression of eqs. 7-8 on the sums, in the sums' own units (X
+/// against Y and Z): the covariances it needs, det and the scale cyy + czz,
+/// and a, b. False when there are fewer than 3 points or Y and Z are
+/// (nearly) collinear. estimator_solve() and the orientation check use it.
+struct CovRegression {
+  double mx = 0, cxy = 0, cxz = 0, det = 0, scale = 0, a = 0, b = 0;
+};
+bool cov_regress(const CovSums& s, CovRegression& r);
+
 bool estimator_solve(const CovSums& s, double& a, double& b);
 
 }  // namespace rlg::fw

@@ -48,6 +48,7 @@
 
 #include <cstdint>
 
+#include "rlg/fw/calibration_estimator.hpp"
 #include "rlg/fw/compensation.hpp"
 #include "rlg/fw/output_record.hpp"
 #include "rlg/fw/status.hpp"
@@ -66,7 +67,8 @@ struct OrientationCheckState {
   std::uint32_t group_n = 0;       ///< records in the current point
   bool group_clean = true;         ///< no flagged record in it
   std::int64_t gx = 0, gy = 0, gz = 0;  ///< its sums (X Q.24, Y, Z Q.16)
-  std::int64_t n = 0, x0 = 0, x = 0, y = 0, z = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;  ///< points
+  CovSums points;                  ///< the points' sums (X less x0)
+  std::int64_t x0 = 0, xx = 0;     ///< the first point's X, and the sum of (X - x0)^2
   bool reversed = false;           ///< the latest verdict
   std::uint32_t verdicts = 0;      ///< verdicts given
   double a_est = 0, b_est = 0;     ///< the latest solve's (a^, b^), counts per sample unit
