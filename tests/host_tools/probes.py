@@ -309,7 +309,7 @@ def run_options_never_wrap():
     for args, msg in [
         (["--output-rate", "4294968.296"], r"output rate: 4294968\.296 records/s is outside \[0\.001, 1000\]"),
         (["--dither-frequency", "4295326.296"], r"dither frequency: 4295326\.296 Hz is outside \[50, 2000\] Hz"),
-        (["--window", "65696"], r"window half width: 65696 samples is outside \[16, 1024\] samples"),
+        (["--window", "65696"], r"window half width: 65696 samples is outside \[16, 1528\] samples"),
         (["--window", "4294967312"], r"--window"),
         (["--estimate", "4294967896"], r"--estimate"),
         (["--boxcar", "65537"], r"boxcar: 65537 turnarounds is outside \[1, 16\]"),

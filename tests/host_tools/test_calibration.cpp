@@ -493,9 +493,9 @@ TEST(PipelineSetup, AnOutputRateTheRawCounterFallbackCannotKeepUpWithIsRefused) 
     ADD_FAILURE() << "1000 records/s at 200 kHz was accepted";
   } catch (const SettingsError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "output rate: 1000 records/s is too fast for 200000 Hz: an output instant waits 3852 samples (19.3 output "
+              "output rate: 1000 records/s is too fast for 200000 Hz: an output instant waits 3960 samples (19.8 output "
               "periods) for its turnarounds, so 21 raw-counter snapshots would be needed and the firmware keeps 16; at most "
-              "726.895 records/s at this sample rate and dither frequency");
+              "707.071 records/s at this sample rate and dither frequency");
   }
   s.output_rate_hz = 500;
   const rlg::fw::PipelineConfig ok = pipeline_config(s);
