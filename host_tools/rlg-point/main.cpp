@@ -214,8 +214,13 @@ json run_point(const Point& p, bool quiet) {
   row["arw_after_slope_line_deg_rt_h"] = opt(ag.arw_line);
   row["arw_floor_slope_line_deg_rt_h"] = opt(af.arw_line);
   row["angle_noise_after_arcsec"] = opt(ag.angle_noise_arcsec);
-  row["improvement"] = opt(arw_x && arw_g && *arw_g > 0 ? std::optional<double>(*arw_x / *arw_g) : std::nullopt);
-  row["after_over_floor"] = opt(arw_g && arw_floor && *arw_floor > 0 ? std::optional<double>(*arw_g / *arw_floor) : std::nullopt);
+  // A ratio needs both readings: a fit without a white-noise term (N = 0,
+  // too few records to resolve it) gives no ratio, not a ratio of 0.
+  const auto ratio = [](const std::optional<double>& num, const std::optional<double>& den) {
+    return num && den && *num > 0 && *den > 0 ? std::optional<double>(*num / *den) : std::nullopt;
+  };
+  row["improvement"] = opt(ratio(arw_x, arw_g));
+  row["after_over_floor"] = opt(ratio(arw_g, arw_floor));
   row["calibrated"] = cal.has_value();
   row["calibration_error"] = cal_error;
   row["a"] = opt(cal ? std::optional<double>(cal->a) : std::nullopt);
