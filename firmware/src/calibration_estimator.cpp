@@ -53,15 +53,7 @@ bool estimator_add(CalibrationEstimatorState& st, std::int64_t x_q24, std::int64
   const std::int64_t y = y_q16 >> 8;  // Q.8 sample units
   const std::int64_t z = z_q16 >> 8;
   CovSums& c = st.current;
-  ++c.n;
-  c.x += x;
-  c.y += y;
-  c.z += z;
-  c.xy += x * y;
-  c.xz += x * z;
-  c.yy += y * y;
-  c.yz += y * z;
-  c.zz += z * z;
+  cov_add(c, x, y, z);
   if (static_cast<std::uint64_t>(c.n) < st.cfg.sub_records) return false;
   st.sub[st.head] = c;
   st.head = (st.head + 1) % st.cfg.sub_windows;

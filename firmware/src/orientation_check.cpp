@@ -81,16 +81,8 @@ void add_point(OrientationCheckState& st, std::int64_t x, std::int64_t y, std::i
     clear_points(st);
     return;
   }
-  ++p.n;
-  p.x += xc;
-  p.y += y;
-  p.z += z;
+  cov_add(p, xc, y, z);
   st.xx += xc * xc;
-  p.xy += xc * y;
-  p.xz += xc * z;
-  p.yy += y * y;
-  p.yz += y * z;
-  p.zz += z * z;
   if (p.n < OrientationCheckState::kMinPoints) return;
   if (judge(st) || p.n >= OrientationCheckState::kMaxPoints) clear_points(st);
 }

@@ -42,7 +42,7 @@ def make_row(p, row, sweep_name):
     return out
 
 
-def run_points(client, todo, rlg_point, results, sweep_name, quiet=False):
+def run_points(client, pending, rlg_point, results, sweep_name, quiet=False):
     """Submit every point as a task, write each row as it comes; returns (done, failed)."""
     from distributed import as_completed
 
@@ -54,7 +54,7 @@ def run_points(client, todo, rlg_point, results, sweep_name, quiet=False):
     client.upload_file(str(TASK_FILE), load=True)
     by_key = {}
     futures = []
-    for p in todo:
+    for p in pending:
         f = client.submit(task.run_point, p.point, str(rlg_point), key=f"rlg-point-{p.key}", pure=False, retries=0)
         by_key[f.key] = p
         futures.append(f)
@@ -137,17 +137,17 @@ def main(argv=None):
         return 2
     out = Path(a.out) if a.out else Path("out/sweep") / sweep.name
     results = Results(out).load()
-    todo = [p for p in points if p.key not in results]
+    pending = [p for p in points if p.key not in results]
     log(f"rlg-sweep: {sweep.name}: {len(points)} points ({len(sweep.slices)} slices x {len(sweep.seeds or [0])} "
-        f"seed(s), {sweep.duration_s:g} s each), {len(points) - len(todo)} already in {results.parquet}, "
-        f"{len(todo)} to run")
+        f"seed(s), {sweep.duration_s:g} s each), {len(points) - len(pending)} already in {results.parquet}, "
+        f"{len(pending)} to run")
     if a.dry_run:
         for p in points:
             print(f"{p.key}  {'/'.join(p.slices)}: {_coord_text(p)}, seed {p.point['seed']}"
                   f"{'  (done)' if p.key in results else ''}")
         return 0
     failed = []
-    if todo and not a.plot_only:
+    if pending and not a.plot_only:
         from .executors import ExecutorOptions, client_for
 
         opt = ExecutorOptions(scheduler=a.scheduler, workers=a.workers, slurm=a.slurm, slurm_partition=a.partition,
@@ -156,7 +156,7 @@ def main(argv=None):
         t0 = time.monotonic()
         try:
             with client_for(opt, log) as client:
-                done, failed = run_points(client, todo, rlg_point, results, sweep.name, a.quiet)
+                done, failed = run_points(client, pending, rlg_point, results, sweep.name, a.quiet)
         except KeyboardInterrupt:
             log(f"rlg-sweep: interrupted; {results.parquet} holds every finished row, run again to resume")
             return 130

@@ -31,6 +31,19 @@ struct CovSums {
   std::int64_t n = 0, x = 0, y = 0, z = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
 };
 
+/// One point (x, y, z) into the sums.
+inline void cov_add(CovSums& c, std::int64_t x, std::int64_t y, std::int64_t z) {
+  ++c.n;
+  c.x += x;
+  c.y += y;
+  c.z += z;
+  c.xy += x * y;
+  c.xz += x * z;
+  c.yy += y * y;
+  c.yz += y * z;
+  c.zz += z * z;
+}
+
 struct CalibrationEstimatorState {
   static constexpr std::uint32_t kMaxSub = 16;
   EstimatorConfig cfg;
