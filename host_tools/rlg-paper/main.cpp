@@ -80,11 +80,15 @@ void run_firmware_on(Source& src, const rlg::fw::PipelineConfig& cfg, Collected&
   }
 }
 
-/// One thread, or two: the source (the simulator) in a producer thread
-/// through a bounded block queue, the firmware in this one.
+/// One thread, or two: the source (a capture being read) in a producer
+/// thread through a bounded block queue, the firmware in this one. (The
+/// simulator is made two-threaded by its own pipelining instead: its readout
+/// then runs here with the firmware, which is the split with the least data
+/// between the cores.)
 template <typename Source>
-void run_firmware(Source& src, const rlg::fw::PipelineConfig& cfg, Collected& out, const std::string& what, int threads) {
-  if (threads < 2) return run_firmware_on(src, cfg, out, what);
+void run_firmware(Source& src, const rlg::fw::PipelineConfig& cfg, Collected& out, const std::string& what,
+                  bool reader_thread) {
+  if (!reader_thread) return run_firmware_on(src, cfg, out, what);
   rlg::hal::ThreadedAdcSource<Source> two(src, {.read_pairs = rlg::fw::kMaxBlockSamples});
   run_firmware_on(two, cfg, out, what);
 }
@@ -157,7 +161,8 @@ int main(int argc, char** argv) {
   app.add_option("--python", python, "Python with the pinned plotting packages")->capture_default_str();
   int threads = 2;
   app.add_option("--threads", threads, "1: simulator and firmware in one thread; 2: on two cores (the simulator's "
-                 "integration, its readout and the firmware in three threads; the same records)")
+                 "integration in one thread, its readout and the firmware in the other; a capture's reading in one, "
+                 "the firmware in the other; the same records)")
       ->check(CLI::Range(1, 2))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   rlg::host::install_interrupt_handlers();
@@ -192,7 +197,7 @@ int main(int argc, char** argv) {
       const double per_s = 1.0 / sc.truth_period_s;
       have_floor = sc.truth_period_s <= 1.0 && std::fabs(per_s - std::round(per_s)) < 1e-9;
       if (have_floor) src.simulator().set_truth_sink(&floor_truth);
-      run_firmware(src, cfg, col, fmt::format("simulating \"{}\" through the firmware", sc.name), threads);
+      run_firmware(src, cfg, col, fmt::format("simulating \"{}\" through the firmware", sc.name), false);
       src.simulator().set_truth_sink(nullptr);
     } else {
       const auto info = rlg::hal::read_capture_info(capture);
@@ -204,7 +209,7 @@ int main(int argc, char** argv) {
       meta.input = fmt::format("replaying {}", info.data_file.filename().string());
       meta.adc_bits = info.bits;
       rlg::hal::ReplayAdcSource src(info);
-      run_firmware(src, cfg, col, "replaying the capture through the firmware", threads);
+      run_firmware(src, cfg, col, "replaying the capture through the firmware", threads >= 2);
     }
     meta.sample_rate_hz = col.fs;
     meta.dither_frequency_hz = dither_hz;

@@ -115,9 +115,9 @@ RLG_SIM_CLONES void odd_points(int n_pairs, const double* __restrict ur, const d
   ui = wi + k * w3r;
 }
 
-template <int Stride, bool SameT>
-[[gnu::always_inline]] inline void readout_impl(int n, const ReadoutParams& params, const ReadoutArrays& arrays,
-                                                std::int16_t* __restrict out) {
+template <int Stride>
+[[gnu::always_inline]] inline void sample_phase_impl(int n, int stride, const PhaseArrays& arrays,
+                                                     const SamplePhase& o) {
   // Local restrict pointers: the compiler may then vectorise.
   const double* __restrict er = arrays.er;
   const double* __restrict ei = arrays.ei;
@@ -129,21 +129,51 @@ template <int Stride, bool SameT>
   const double* __restrict pi = arrays.pi;
   const double* __restrict rr = arrays.rr;
   const double* __restrict ri = arrays.ri;
-  const double* __restrict noise1 = arrays.noise1;
-  const double* __restrict noise2 = arrays.noise2;
-  const ReadoutParams p = params;
+  double* __restrict oer = o.er;
+  double* __restrict oei = o.ei;
+  double* __restrict oom = o.om;
+  double* __restrict oomd = o.omd;
   for (int s = 0; s < n; ++s) {
-    const int j = Stride > 0 ? s * Stride : s * p.stride;
+    const int j = Stride > 0 ? s * Stride : s * stride;
     // z = p / r
     const double nr = 1.0 / (rr[j] * rr[j] + ri[j] * ri[j]);
     const double zr = (pr[j] * rr[j] + pi[j] * ri[j]) * nr;
     const double zi = (pi[j] * rr[j] - pr[j] * ri[j]) * nr;
-    const double er_ = er[j] * zr - ei[j] * zi;  // e^{i psi}
-    const double ei_ = er[j] * zi + ei[j] * zr;
+    oer[s] = er[j] * zr - ei[j] * zi;  // e^{i psi}
+    oei[s] = er[j] * zi + ei[j] * zr;
     const double qzr = qr[j] * zr - qi[j] * zi;  // q z: lock-in term
     const double qzi = qr[j] * zi + qi[j] * zr;
-    const double om = W[j] + qzr;                // psi'
-    const double omd = Wd[j] - qzi * om;         // psi''
+    const double om = W[j] + qzr;  // psi'
+    oom[s] = om;
+    oomd[s] = Wd[j] - qzi * om;    // psi''
+  }
+}
+
+RLG_SIM_CLONES void sample_phase(int n, int stride, const PhaseArrays& a, const SamplePhase& out) {
+  if (stride == 1) {
+    sample_phase_impl<1>(n, 1, a, out);
+  } else {
+    sample_phase_impl<0>(n, stride, a, out);
+  }
+}
+
+template <bool SameT>
+[[gnu::always_inline]] inline void readout_impl(int n, const ReadoutParams& params, const ReadoutArrays& arrays,
+                                                std::int16_t* __restrict out) {
+  const double* __restrict er = arrays.er;
+  const double* __restrict ei = arrays.ei;
+  const double* __restrict W = arrays.om;
+  const double* __restrict Wd = arrays.omd;
+  const double* __restrict noise1 = arrays.noise1;
+  const double* __restrict noise2 = arrays.noise2;
+  const ReadoutParams p = params;
+  for (int s = 0; s < n; ++s) {
+    // (Without fused multiply-adds, -ffp-contract=off, the phase formed
+    // apart in sample_phase gives these numbers bit for bit as one loop did.)
+    const double er_ = er[s];
+    const double ei_ = ei[s];
+    const double om = W[s];
+    const double omd = Wd[s];
     const double h1r = er_ * p.rho_re - ei_ * p.rho_im;  // e^{i psi_H1}
     const double h1i = er_ * p.rho_im + ei_ * p.rho_re;
     const double h2r = h1r * p.quad_re - h1i * p.quad_im;
@@ -169,13 +199,11 @@ template <int Stride, bool SameT>
 
 RLG_SIM_CLONES void readout(int n, const ReadoutParams& params, const ReadoutArrays& arrays,
                             std::int16_t* __restrict out) {
-  // Specialised for the common cases: one grid point per sample, equal bandwidths.
-  if (params.stride == 1 && params.T1 == params.T2) {
-    readout_impl<1, true>(n, params, arrays, out);
-  } else if (params.stride == 1) {
-    readout_impl<1, false>(n, params, arrays, out);
+  // Specialised for the common case of equal bandwidths.
+  if (params.T1 == params.T2) {
+    readout_impl<true>(n, params, arrays, out);
   } else {
-    readout_impl<0, false>(n, params, arrays, out);
+    readout_impl<false>(n, params, arrays, out);
   }
 }
 

@@ -71,11 +71,10 @@ struct ReadoutParams {
   double a1, a2, o1, o2;    // amplitude and offset, V
   double scale;             // codes per volt
   double code_min, code_max;
-  int stride;               // grid points per sample
 };
 
-/// The grid arrays the readout reads (see simulator.cpp for each).
-struct ReadoutArrays {
+/// The grid arrays the beat phase is formed from (see simulator.cpp for each).
+struct PhaseArrays {
   const double* er;
   const double* ei;
   const double* qr;
@@ -86,11 +85,30 @@ struct ReadoutArrays {
   const double* pi;
   const double* rr;
   const double* ri;
-  const double* noise1;  ///< additive noise voltages of the samples
-  const double* noise2;
 };
 
-/// ADC codes (interleaved) for n samples.
+/// The beat phase at the samples, all the readout needs of the integration:
+/// e^{i psi} (re, im), psi' and psi'' at grid points 0, stride, 2 stride, ...
+/// of n samples. The integration's side of the readout, so that a pipelined
+/// simulator hands over 4 numbers a sample, not the 10 grid arrays.
+struct SamplePhase {
+  double* __restrict er;
+  double* __restrict ei;
+  double* __restrict om;
+  double* __restrict omd;
+};
+void sample_phase(int n, int stride, const PhaseArrays& a, const SamplePhase& out);
+
+/// ADC codes (interleaved) for n samples from their beat phase and their
+/// additive noise voltages.
+struct ReadoutArrays {
+  const double* er;   ///< e^{i psi} of the samples
+  const double* ei;
+  const double* om;   ///< psi'
+  const double* omd;  ///< psi''
+  const double* noise1;
+  const double* noise2;
+};
 void readout(int n, const ReadoutParams& p, const ReadoutArrays& a, std::int16_t* __restrict out);
 
 }  // namespace rlg::sim::kernels

@@ -93,13 +93,20 @@ inline Cplx small_rotation(double eta) {
 
 }  // namespace
 
-/// What the readout of one chunk needs from its integration: the grid arrays
-/// it reads, and (with a phase probe) the probe's phases. The integration
-/// hands them over by swapping vectors, so a pipelined simulator integrates
-/// the next chunk while the caller reads this one out.
+/// What the readout of one chunk needs from its integration: the samples'
+/// beat phase (e^{i psi}, psi', psi'': 32 bytes a sample, where the grid
+/// arrays it is formed from are 80 and more, and would go from one core's
+/// cache to the other's and back), and (with a phase probe) the probe's
+/// phases. A pipelined simulator integrates the next chunks while the caller
+/// reads this one out.
 struct ReadoutInput {
-  std::vector<double> er, ei, qr, qi, W, Wd, pr, pi, rr, ri;
+  std::vector<double> er, ei, om, omd;  ///< the samples' e^{i psi}, psi', psi'' (kernels::sample_phase)
   std::vector<double> out_phase;
+  /// The intrinsic noise's standard normal draws for the chunk integrated
+  /// into this slot (one per pair of grid intervals), drawn in chunk order
+  /// ahead of the integration: pipelined, by the reading thread as it frees
+  /// the slot, which takes that work off the integration's thread.
+  std::vector<double> intrinsic_draws;
   std::int64_t crossings = 0;  ///< the simulator's crossing count once this chunk was integrated
   // The truth events of this chunk, pipelined: the integration runs ahead of
   // the samples, so its events wait here and go to the sink in the caller's
@@ -225,7 +232,7 @@ struct Simulator::Impl {
     const auto n = static_cast<std::size_t>(G + 1);
     for (auto* v : {&theta, &dangle, &W, &Wd, &er, &ei, &qr, &qi, &pr, &pi, &rr, &ri, &noise_cum}) v->resize(n);
     for (ReadoutInput* in : {&single}) {
-      for (auto* v : {&in->W, &in->Wd, &in->er, &in->ei, &in->qr, &in->qi, &in->pr, &in->pi, &in->rr, &in->ri}) v->resize(n);
+      for (auto* v : {&in->er, &in->ei, &in->om, &in->omd}) v->resize(kSamplesPerChunk);
       in->out_phase.resize(kSamplesPerChunk);
     }
     for (auto* v : {&ur, &ui, &vr, &vi}) v->resize(n - 1);
@@ -355,7 +362,14 @@ struct Simulator::Impl {
     }
   }
 
-  void integrate_grid() {
+  /// The next chunk's intrinsic noise draws, in chunk order (none without intrinsic noise).
+  void draw_intrinsic(std::vector<double>& draws) {
+    if (!(sigma_pair > 0.0)) return;
+    draws.resize(static_cast<std::size_t>(G / 2));
+    for (double& v : draws) v = normal(rng_intrinsic);
+  }
+
+  void integrate_grid(const std::vector<double>& draws) {
     // Propagators of every interval (vectorised), then products of pairs, so
     // the one sequential recurrence takes a step of two grid intervals; the
     // odd points follow from the even ones (vectorised again).
@@ -386,7 +400,7 @@ struct Simulator::Impl {
       // two intervals (variance 2 sigma^2 per pair).
       const auto e = 2 * a + 2;
       if (noisy) {
-        const double step = sigma_pair * normal(rng_intrinsic);
+        const double step = sigma_pair * draws[a];
         p = mul(p, small_rotation(step));
         noise += step;
       }
@@ -610,10 +624,8 @@ struct Simulator::Impl {
     rp.scale = adc_scale;
     rp.code_min = code_min;
     rp.code_max = code_max;
-    rp.stride = m;
-    const kernels::ReadoutArrays arrays{in.er.data(), in.ei.data(), in.qr.data(), in.qi.data(), in.W.data(),
-                                        in.Wd.data(), in.pr.data(), in.pi.data(), in.rr.data(), in.ri.data(),
-                                        noise1.data(),  noise2.data()};
+    const kernels::ReadoutArrays arrays{in.er.data(), in.ei.data(), in.om.data(), in.omd.data(), noise1.data(),
+                                        noise2.data()};
     kernels::readout(kSamplesPerChunk, rp, arrays, out.data());
     if (!probe.empty()) std::copy(in.out_phase.begin(), in.out_phase.end(), out_phase.begin());
     stats.crossings = in.crossings;
@@ -623,19 +635,21 @@ struct Simulator::Impl {
   void integrate_chunk(ReadoutInput& in) {
     truth_slot = pipelined ? &in : nullptr;
     in.truth.clear();
+    if (!pipelined) draw_intrinsic(in.intrinsic_draws);
     evaluate_grid();
-    integrate_grid();
+    integrate_grid(in.intrinsic_draws);
     unwrap_checkpoints();
     // A run that starts exactly on a rate peak counts it, so the first
     // crossing's error is known.
     if (g0 == 0 && y0 == 0.0) on_rate_peak(0);
     scan_events();
     if (!probe.empty()) probe_phases(in.out_phase);
-    for (auto [a, b] : {std::pair{&W, &in.W}, std::pair{&Wd, &in.Wd}, std::pair{&er, &in.er}, std::pair{&ei, &in.ei},
-                        std::pair{&qr, &in.qr}, std::pair{&qi, &in.qi}, std::pair{&pr, &in.pr}, std::pair{&pi, &in.pi},
-                        std::pair{&rr, &in.rr}, std::pair{&ri, &in.ri}}) {
-      a->swap(*b);
-    }
+    // The readout's input: the samples' beat phase, formed here from the
+    // grid arrays (which stay with the integration, in its cache).
+    kernels::sample_phase(kSamplesPerChunk, m,
+                          kernels::PhaseArrays{er.data(), ei.data(), qr.data(), qi.data(), W.data(), Wd.data(),
+                                               pr.data(), pi.data(), rr.data(), ri.data()},
+                          kernels::SamplePhase{in.er.data(), in.ei.data(), in.om.data(), in.omd.data()});
     in.crossings = integrated_crossings;
     // Advance: the state at grid G becomes the next reference, renormalised.
     delta_ref = cp_delta.back();
@@ -676,8 +690,8 @@ struct Simulator::Impl {
         if (stop_worker) return;
       }
       ReadoutInput& in = slots[k % kSlots];
-      if (in.W.empty()) {  // first use of the slot: the readout's arrays, swapped with the integration's
-        for (auto* v : {&in.W, &in.Wd, &in.er, &in.ei, &in.qr, &in.qi, &in.pr, &in.pi, &in.rr, &in.ri}) v->resize(W.size());
+      if (in.er.empty()) {  // first use of the slot
+        for (auto* v : {&in.er, &in.ei, &in.om, &in.omd}) v->resize(kSamplesPerChunk);
       }
       integrate_chunk(in);
       bool wake = false;
@@ -696,6 +710,9 @@ struct Simulator::Impl {
       readout(single);
     } else {
       if (!worker.joinable()) {
+        // The first ring's intrinsic noise, drawn before the worker starts;
+        // each later chunk's by this thread as it frees the chunk's slot.
+        for (auto& slot : slots) draw_intrinsic(slot.intrinsic_draws);
         worker = std::thread([this] {
 #ifdef __linux__
           pthread_setname_np(pthread_self(), "sim-integrate");  // seen by top -H and tests/bench/thread_split.py
@@ -723,6 +740,7 @@ struct Simulator::Impl {
         }
       }
       in.truth.clear();
+      draw_intrinsic(in.intrinsic_draws);  // for the chunk kSlots on, which the worker integrates into this slot
       bool wake = false;
       {
         std::lock_guard<std::mutex> lock(mu);

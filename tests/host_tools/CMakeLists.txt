@@ -68,7 +68,7 @@ set_tests_properties(rlg_sim.stdout_reader_goes_away PROPERTIES
   PASS_REGULAR_EXPRESSION "rlg-sim: stdout: the reader closed the stream \\(broken pipe\\) after [0-9]+ sample pairs; stopped, no sidecar written.*rlg-sim exit 1")
 add_test(NAME rlg_sim.stdout_needs_meta COMMAND rlg-sim -d 1 --out -)
 set_tests_properties(rlg_sim.stdout_needs_meta PROPERTIES PASS_REGULAR_EXPRESSION "--out - needs --meta DIR")
-# rlg-paper on two threads (simulator | firmware through the block queue): the same records as on one.
+# rlg-paper on two threads (the simulator's integration in one; its readout and the firmware in the other): the same records as on one.
 add_test(NAME rlg_paper.two_threads_same_records COMMAND ${streams} paper_threads ${bin} ${out})
 set_tests_properties(rlg_paper.two_threads_same_records PROPERTIES PASS_REGULAR_EXPRESSION "identical: 6[0-9] lines")
 
