@@ -12,8 +12,9 @@ runs rlg-paper once with each setting, samples every thread's user + system
 time (psutil, every 0.2 s; the last sample before the process ends is kept),
 and prints:
   - the one-thread run's processor time (its wall time on an idle core),
-  - each thread of the two-thread run (simulator integration, its readout, the
-    firmware, and the rest), and the bound max(busiest thread, total / 2)
+  - each thread of the two-thread run (sim-integrate: the simulator's
+    integration; rlg-paper: its readout, the firmware and the analysis), and
+    the bound max(busiest thread, total / 2)
     over the one-thread time: the wall-time ratio an idle 2-core machine can
     reach (goal of issue 14: <= 0.6).
 Usage: build/venv/bin/python tests/bench/thread_split.py [build/release] [seconds (120)]
