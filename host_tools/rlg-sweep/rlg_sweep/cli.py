@@ -99,7 +99,7 @@ def main(argv=None):
     ap.add_argument("-d", "--duration", type=float, help="override the sweep's duration per point, s")
     ap.add_argument("--seeds", type=int, help="use only the first N seeds of the sweep")
     ap.add_argument("--dry-run", action="store_true", help="expand and list the points, run nothing")
-    ap.add_argument("--plot-only", action="store_true", help="draw the pictures from the results, run nothing")
+    ap.add_argument("--plot-only", action="store_true", help="draw the pictures and write envelope.md from the results, run nothing")
     ap.add_argument("--no-plots", action="store_true", help="do not draw the pictures at the end")
     ap.add_argument("-q", "--quiet", action="store_true", help="no line per point")
     ex = ap.add_argument_group("executors (default: a local cluster on all cores)")
@@ -167,6 +167,15 @@ def main(argv=None):
             return 1
         log(f"rlg-sweep: {done} points in {_fmt_s(time.monotonic() - t0)}, {len(failed)} failed"
             + (f"; wrote {results.parquet} and {results.csv}" if done else ""))
+    if results.rows:
+        from . import envelope
+
+        try:
+            path = envelope.write(sweep, points, results.rows, out / "envelope.md")
+            log(f"rlg-sweep: the envelope, cell by cell: {path}")
+        except OSError as e:
+            log(f"rlg-sweep: {out / 'envelope.md'}: cannot write it: {e}")
+            return 1
     if not a.no_plots:
         from . import plots
 

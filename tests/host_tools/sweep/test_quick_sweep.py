@@ -111,6 +111,34 @@ def main(rlg_point, work):
     t.check(all((out / "plots" / f"{s}.png").stat().st_size > 10000 for s in ("lockin", "input-rate", "bits")),
             "pictures: one per slice")
 
+    # The envelope table: one row per cell, its verdict from that cell's own rows.
+    env = (out / "envelope.md").read_text() if (out / "envelope.md").is_file() else ""
+    cells = [ln for ln in env.splitlines() if ln.startswith("| ") and "| improvement |" not in ln]
+    t.check(len(cells) == 8, f"envelope.md: 8 cells ({len(cells)})")
+    above_line = [ln for ln in cells if ln.startswith("| 1.2 |")]
+    t.check(len(above_line) == 1 and above_line[0].rstrip().endswith("| flagged |")
+            and "above_dither_bias" in above_line[0], f"envelope.md, 1.2 x bias: {above_line}")
+    from rlg_sweep import envelope
+    if isinstance(paper, dict):
+        v = envelope.classify([paper])
+        t.check(v["at_floor"] == (paper["after_over_floor"] <= 1.10) and not v["flagged"]
+                and v["calibrated"] == (abs(paper["lockin_error_percent"]) <= 1.0),
+                f"envelope of the paper's point follows its row ({v['at_floor']}, {v['calibrated']}, {v['flagged']})")
+    good = {"after_over_floor": 1.02, "lockin_error_percent": -0.4, "records": 100, "records_unflagged": 100,
+            "improvement": 5.0}
+    off = dict(good, after_over_floor=1.3)
+    unmeasured = dict(good, after_over_floor=None)
+    flagged = dict(good, records_unflagged=0, flag_crossing_rejected=100, after_over_floor=None,
+                   lockin_error_percent=None)
+    c = [envelope.classify(x) for x in ([good, good], [good, off], [good, unmeasured], [flagged, flagged],
+                                        [good, dict(good, lockin_error_percent=1.5)])]
+    t.check([(x["at_floor"], x["calibrated"], x["flagged"], x["unflagged_off_floor"]) for x in c]
+            == [(True, True, False, False), (False, True, False, True), (False, True, False, False),
+                (False, False, True, False), (True, False, False, False)]
+            and c[3]["flags"] == ["crossing_rejected"],
+            "envelope verdicts: every seed at the floor, one seed off (unflagged off floor), one unmeasured, "
+            "all flagged, one seed's calibration 1.5 % off")
+
     # Bad input, named.
     bad = {"scenario": {"adc": {"bitz": 12}}, "seed": 1, "duration_s": 5}
     r = subprocess.run([rlg_point, "-"], input=json.dumps(bad), capture_output=True, text=True)

@@ -1,0 +1,164 @@
+"""The envelope a sweep shows, in a table a person can diff after a change
+(envelope.md beside the pictures): for every cell of every slice (seeds
+taken together) whether the compensated ARW is at the truth floor, whether
+the calibration is within 1 % of the true lock-in, and whether the firmware
+flagged its records; and the cells where none of that holds but the records
+are unflagged (wrong numbers without a flag, the one outcome a user cannot
+see for himself).
+
+Criteria, per cell, over its seeds:
+  at the floor   every seed's ARW after / truth floor <= 1.10 (measured: the
+                 IEEE 952 fit found a white-noise term in every seed)
+  calibrated     every seed's |lock-in error| <= 1 %
+  flagged        every record of every seed carries a status bit
+"""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+FLOOR_RATIO = 1.10
+CALIBRATION_PERCENT = 1.0
+
+FLAG_COLUMNS = [
+    "flag_above_dither_bias", "flag_adc_clip", "flag_counter_skip", "flag_crossing_rejected",
+    "flag_dither_stopped", "flag_estimating", "flag_front_end_not_ready", "flag_no_turnaround_sync",
+    "flag_sample_gap", "flag_signal_loss_ch1", "flag_signal_loss_ch2",
+]
+
+
+def _val(r, col):
+    v = r.get(col)
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return None
+    return v
+
+
+def classify(rows):
+    """One cell's verdict from its rows (one per seed)."""
+    ratios = [_val(r, "after_over_floor") for r in rows]
+    errs = [_val(r, "lockin_error_percent") for r in rows]
+    recs = sum(int(r.get("records") or 0) for r in rows)
+    unflagged = sum(int(r.get("records_unflagged") or 0) for r in rows)
+    at_floor = all(v is not None and v <= FLOOR_RATIO for v in ratios)
+    calibrated = all(v is not None and abs(v) <= CALIBRATION_PERCENT for v in errs)
+    flagged = recs > 0 and unflagged == 0
+    bits = sorted({c[len("flag_"):] for r in rows for c in FLAG_COLUMNS if (r.get(c) or 0) > 0})
+    fin = [v for v in ratios if v is not None]
+    ferr = [abs(v) for v in errs if v is not None]
+    imp = [v for v in (_val(r, "improvement") for r in rows) if v is not None]
+    return {
+        "seeds": len(rows),
+        "improvement": sum(imp) / len(imp) if imp else None,
+        "after_over_floor_max": max(fin) if fin else None,
+        "after_over_floor_measured": len(fin),
+        "lockin_error_abs_max": max(ferr) if ferr else None,
+        "records": recs,
+        "flagged_fraction": (recs - unflagged) / recs if recs else None,
+        "flags": bits,
+        "at_floor": at_floor,
+        "calibrated": calibrated,
+        "flagged": flagged,
+        # Neither good nor flagged: unflagged records whose compensation misses the floor.
+        "unflagged_off_floor": (not flagged) and unflagged > 0 and not at_floor and len(fin) == len(rows),
+    }
+
+
+def _fmt(v, spec):
+    return "n/a" if v is None else format(v, spec)
+
+
+def _axis_text(v):
+    if isinstance(v, float):
+        return f"{v:.3g}" if v != 0 and (abs(v) >= 1e5 or abs(v) < 1e-2) else f"{v:g}"
+    return str(v)
+
+
+def table(sweep, points, rows):
+    """[(slice, [(coords, verdict)])] in the sweep's order of axes and values."""
+    out = []
+    for s in sweep.slices:
+        names = [a.name for a in s.axes]
+        cells = {}
+        for p in points:
+            if s.name in p.slices and p.key in rows:
+                cells.setdefault(tuple(p.coords.get(n) for n in names), []).append(rows[p.key])
+        order = []
+
+        def walk(i, prefix):
+            if i == len(s.axes):
+                if tuple(prefix) in cells:
+                    order.append(tuple(prefix))
+                return
+            for v in s.axes[i].values:
+                walk(i + 1, prefix + [v])
+
+        walk(0, [])
+        out.append((s, [(k, classify(cells[k])) for k in order]))
+    return out
+
+
+def render(sweep, points, rows):
+    lines = [f"# Envelope of sweep {sweep.name}", "",
+             f"{len(sweep.seeds or [0])} seed(s), {sweep.duration_s:g} s per point; per cell over its seeds: "
+             f"at the floor = ARW after / truth floor <= {FLOOR_RATIO:.2f} in every seed; calibrated = "
+             f"|lock-in error| <= {CALIBRATION_PERCENT:g} % in every seed; flagged = every record carries "
+             "a status bit; UNFLAGGED OFF FLOOR = unflagged records whose ARW after misses the floor.", ""]
+    for s, cells in table(sweep, points, rows):
+        names = [a.label or a.name for a in s.axes]
+        n = len(cells)
+        good = sum(c["at_floor"] for _, c in cells)
+        cal = sum(c["calibrated"] for _, c in cells)
+        flg = sum(c["flagged"] for _, c in cells)
+        bad = sum(c["unflagged_off_floor"] for _, c in cells)
+        if not cells:
+            lines += [f"## Slice {s.name}", "", "No rows of this slice in the results (not run yet).", ""]
+            continue
+        lines += [f"## Slice {s.name}", "",
+                  f"{n} cells: at the floor {good}, calibrated within {CALIBRATION_PERCENT:g} % {cal}, "
+                  f"flagged {flg}, unflagged off the floor {bad}.", "",
+                  "| " + " | ".join(names) + " | improvement | after/floor, max | lock-in error, max abs. % "
+                  "| records flagged | flags | verdict |",
+                  "|" + "---|" * (len(names) + 6)]
+        for k, c in cells:
+            verdict = []
+            if c["flagged"]:
+                verdict.append("flagged")
+            else:
+                if c["at_floor"]:
+                    verdict.append("at the floor")
+                if c["calibrated"]:
+                    verdict.append("calibrated")
+                if c["unflagged_off_floor"]:
+                    verdict.append("UNFLAGGED OFF FLOOR")
+                if not verdict:
+                    verdict.append("-")
+            ff = c["flagged_fraction"]
+            lines.append("| " + " | ".join(_axis_text(v) for v in k) +
+                         f" | {_fmt(c['improvement'], '.2f')} | {_fmt(c['after_over_floor_max'], '.3f')}"
+                         f"{'' if c['after_over_floor_measured'] == c['seeds'] else ' (' + str(c['after_over_floor_measured']) + '/' + str(c['seeds']) + ' measured)'}"
+                         f" | {_fmt(c['lockin_error_abs_max'], '.2f')} | {_fmt(None if ff is None else 100 * ff, '.0f')} %"
+                         f" | {' '.join(c['flags']) or '-'} | {', '.join(verdict)} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write(sweep, points, rows, path: Path):
+    """envelope.md, whole or not at all (temporary file, fsync, rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(render(sweep, points, rows))
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
