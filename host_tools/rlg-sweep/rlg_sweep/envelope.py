@@ -15,8 +15,9 @@ Criteria, per cell, over its seeds:
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
+
+from .results import _atomic_write, _no_sigint
 
 FLOOR_RATIO = 1.10
 CALIBRATION_PERCENT = 1.0
@@ -138,27 +139,17 @@ def render(sweep, points, rows):
             lines.append("| " + " | ".join(_axis_text(v) for v in k) +
                          f" | {_fmt(c['improvement'], '.2f')} | {_fmt(c['after_over_floor_max'], '.3f')}"
                          f"{'' if c['after_over_floor_measured'] == c['seeds'] else ' (' + str(c['after_over_floor_measured']) + '/' + str(c['seeds']) + ' measured)'}"
-                         f" | {_fmt(c['lockin_error_abs_max'], '.2f')} | {_fmt(None if ff is None else 100 * ff, '.0f')} %"
+                         f" | {_fmt(c['lockin_error_abs_max'], '.2f')} | {_fmt(None if ff is None else 100 * ff, '.1f')} %"
                          f" | {' '.join(c['flags']) or '-'} | {', '.join(verdict)} |")
         lines.append("")
     return "\n".join(lines)
 
 
 def write(sweep, points, rows, path: Path):
-    """envelope.md, whole or not at all (temporary file, fsync, rename)."""
+    """envelope.md, whole or not at all (the results table's own temporary file, fsync, rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(render(sweep, points, rows))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    text = render(sweep, points, rows)
+    with _no_sigint():
+        _atomic_write(path, lambda p: Path(p).write_text(text, encoding="utf-8"))
     return path

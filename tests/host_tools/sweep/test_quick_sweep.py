@@ -117,7 +117,7 @@ def main(rlg_point, work):
     t.check(len(cells) == 8, f"envelope.md: 8 cells ({len(cells)})")
     above_line = [ln for ln in cells if ln.startswith("| 1.2 |")]
     t.check(len(above_line) == 1 and above_line[0].rstrip().endswith("| flagged |")
-            and "above_dither_bias" in above_line[0], f"envelope.md, 1.2 x bias: {above_line}")
+            and "| 100.0 % |" in above_line[0] and "above_dither_bias" in above_line[0], f"envelope.md, 1.2 x bias: {above_line}")
     from rlg_sweep import envelope
     if isinstance(paper, dict):
         v = envelope.classify([paper])
