@@ -7,8 +7,11 @@ are unflagged (wrong numbers without a flag, the one outcome a user cannot
 see for himself).
 
 Criteria, per cell, over its seeds:
-  at the floor   every seed's ARW after / truth floor <= 1.10 (measured: the
-                 IEEE 952 fit found a white-noise term in every seed)
+  at the floor   every seed's ARW after / truth floor within 10 %, 0.90 to
+                 1.10 (measured: the IEEE 952 fit found a white-noise term in
+                 every seed). Far below 1 is as wrong as above: the output
+                 then misses the noise the gyro was given (a gyro in
+                 dynamic lock-in, its output frozen between zones)
   calibrated     every seed's |lock-in error| <= 1 %
   flagged        every record of every seed carries a status bit
 """
@@ -19,7 +22,8 @@ from pathlib import Path
 
 from .results import _atomic_write, _no_sigint
 
-FLOOR_RATIO = 1.10
+FLOOR_RATIO_LOW = 0.90
+FLOOR_RATIO_HIGH = 1.10
 CALIBRATION_PERCENT = 1.0
 
 FLAG_COLUMNS = [
@@ -42,7 +46,7 @@ def classify(rows):
     errs = [_val(r, "lockin_error_percent") for r in rows]
     recs = sum(int(r.get("records") or 0) for r in rows)
     unflagged = sum(int(r.get("records_unflagged") or 0) for r in rows)
-    at_floor = all(v is not None and v <= FLOOR_RATIO for v in ratios)
+    at_floor = all(v is not None and FLOOR_RATIO_LOW <= v <= FLOOR_RATIO_HIGH for v in ratios)
     calibrated = all(v is not None and abs(v) <= CALIBRATION_PERCENT for v in errs)
     flagged = recs > 0 and unflagged == 0
     bits = sorted({c[len("flag_"):] for r in rows for c in FLAG_COLUMNS if (r.get(c) or 0) > 0})
@@ -52,6 +56,7 @@ def classify(rows):
     return {
         "seeds": len(rows),
         "improvement": sum(imp) / len(imp) if imp else None,
+        "after_over_floor_min": min(fin) if fin else None,
         "after_over_floor_max": max(fin) if fin else None,
         "after_over_floor_measured": len(fin),
         "lockin_error_abs_max": max(ferr) if ferr else None,
@@ -62,12 +67,20 @@ def classify(rows):
         "calibrated": calibrated,
         "flagged": flagged,
         # Neither good nor flagged: unflagged records whose compensation misses the floor.
-        "unflagged_off_floor": (not flagged) and unflagged > 0 and not at_floor and len(fin) == len(rows),
+        # (A seed the fit could not measure counts as neither; one measured seed off the floor is enough.)
+        "unflagged_off_floor": (not flagged) and unflagged > 0
+        and any(not (FLOOR_RATIO_LOW <= v <= FLOOR_RATIO_HIGH) for v in fin),
     }
 
 
 def _fmt(v, spec):
     return "n/a" if v is None else format(v, spec)
+
+
+def _span(lo, hi):
+    if lo is None:
+        return "n/a"
+    return f"{lo:.3f}" if f"{lo:.3f}" == f"{hi:.3f}" else f"{lo:.3f}-{hi:.3f}"
 
 
 def _axis_text(v):
@@ -103,9 +116,9 @@ def table(sweep, points, rows):
 def render(sweep, points, rows):
     lines = [f"# Envelope of sweep {sweep.name}", "",
              f"{len(sweep.seeds or [0])} seed(s), {sweep.duration_s:g} s per point; per cell over its seeds: "
-             f"at the floor = ARW after / truth floor <= {FLOOR_RATIO:.2f} in every seed; calibrated = "
+             f"at the floor = ARW after / truth floor {FLOOR_RATIO_LOW:.2f} to {FLOOR_RATIO_HIGH:.2f} in every seed; calibrated = "
              f"|lock-in error| <= {CALIBRATION_PERCENT:g} % in every seed; flagged = every record carries "
-             "a status bit; UNFLAGGED OFF FLOOR = unflagged records whose ARW after misses the floor.", ""]
+             "a status bit; UNFLAGGED OFF FLOOR = unflagged records whose ARW after misses the floor (either way).", ""]
     for s, cells in table(sweep, points, rows):
         names = [a.label or a.name for a in s.axes]
         n = len(cells)
@@ -119,7 +132,7 @@ def render(sweep, points, rows):
         lines += [f"## Slice {s.name}", "",
                   f"{n} cells: at the floor {good}, calibrated within {CALIBRATION_PERCENT:g} % {cal}, "
                   f"flagged {flg}, unflagged off the floor {bad}.", "",
-                  "| " + " | ".join(names) + " | improvement | after/floor, max | lock-in error, max abs. % "
+                  "| " + " | ".join(names) + " | improvement | after/floor, range | lock-in error, max abs. % "
                   "| records flagged | flags | verdict |",
                   "|" + "---|" * (len(names) + 6)]
         for k, c in cells:
@@ -137,7 +150,7 @@ def render(sweep, points, rows):
                     verdict.append("-")
             ff = c["flagged_fraction"]
             lines.append("| " + " | ".join(_axis_text(v) for v in k) +
-                         f" | {_fmt(c['improvement'], '.2f')} | {_fmt(c['after_over_floor_max'], '.3f')}"
+                         f" | {_fmt(c['improvement'], '.2f')} | {_span(c['after_over_floor_min'], c['after_over_floor_max'])}"
                          f"{'' if c['after_over_floor_measured'] == c['seeds'] else ' (' + str(c['after_over_floor_measured']) + '/' + str(c['seeds']) + ' measured)'}"
                          f" | {_fmt(c['lockin_error_abs_max'], '.2f')} | {_fmt(None if ff is None else 100 * ff, '.1f')} %"
                          f" | {' '.join(c['flags']) or '-'} | {', '.join(verdict)} |")

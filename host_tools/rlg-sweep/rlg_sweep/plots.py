@@ -172,6 +172,7 @@ def _lines(s, cells, op, title):
             ax.axhline(1, color="gray", lw=0.8, ls=":")
         if col == "after_over_floor":
             ax.axhline(1.1, color="gray", lw=0.8, ls=":")
+            ax.axhline(0.9, color="gray", lw=0.8, ls=":")
             fin = m[np.isfinite(m[:, 0]), 0] if len(m) else m
             if len(fin) and fin.min() > 0 and fin.max() / fin.min() > 20:
                 ax.set_yscale("log")

@@ -121,7 +121,7 @@ def main(rlg_point, work):
     from rlg_sweep import envelope
     if isinstance(paper, dict):
         v = envelope.classify([paper])
-        t.check(v["at_floor"] == (paper["after_over_floor"] <= 1.10) and not v["flagged"]
+        t.check(v["at_floor"] == (0.90 <= paper["after_over_floor"] <= 1.10) and not v["flagged"]
                 and v["calibrated"] == (abs(paper["lockin_error_percent"]) <= 1.0),
                 f"envelope of the paper's point follows its row ({v['at_floor']}, {v['calibrated']}, {v['flagged']})")
     good = {"after_over_floor": 1.02, "lockin_error_percent": -0.4, "records": 100, "records_unflagged": 100,
@@ -130,14 +130,15 @@ def main(rlg_point, work):
     unmeasured = dict(good, after_over_floor=None)
     flagged = dict(good, records_unflagged=0, flag_crossing_rejected=100, after_over_floor=None,
                    lockin_error_percent=None)
+    frozen = dict(good, after_over_floor=0.03)  # a gyro in dynamic lock-in: its output misses the noise
     c = [envelope.classify(x) for x in ([good, good], [good, off], [good, unmeasured], [flagged, flagged],
-                                        [good, dict(good, lockin_error_percent=1.5)])]
+                                        [good, dict(good, lockin_error_percent=1.5)], [frozen, good])]
     t.check([(x["at_floor"], x["calibrated"], x["flagged"], x["unflagged_off_floor"]) for x in c]
             == [(True, True, False, False), (False, True, False, True), (False, True, False, False),
-                (False, False, True, False), (True, False, False, False)]
+                (False, False, True, False), (True, False, False, False), (False, True, False, True)]
             and c[3]["flags"] == ["crossing_rejected"],
             "envelope verdicts: every seed at the floor, one seed off (unflagged off floor), one unmeasured, "
-            "all flagged, one seed's calibration 1.5 % off")
+            "all flagged, one seed's calibration 1.5 % off, one seed far below the floor (unflagged off floor)")
 
     # Bad input, named.
     bad = {"scenario": {"adc": {"bitz": 12}}, "seed": 1, "duration_s": 5}
