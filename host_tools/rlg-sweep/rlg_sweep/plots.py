@@ -101,6 +101,11 @@ def _heatmaps(s, cells, op, title):
         finite = z[np.isfinite(z)]
         kw = {}
         extend = "neither"
+        if col == "after_over_floor" and finite.size:
+            # Around 1 (the floor), saturating: one frozen or broken cell must not wash out the rest.
+            kw = dict(vmin=0.8, vmax=1.5)
+            lo, hi = float(np.min(finite)) < 0.8, float(np.max(finite)) > 1.5
+            extend = {(True, True): "both", (True, False): "min", (False, True): "max"}.get((lo, hi), "neither")
         if signed and finite.size:
             # A few broken points must not wash out the rest: colours saturate at 20 %, the cells say the value.
             m = min(max(float(np.max(np.abs(finite))), 1e-3), 20.0)
