@@ -190,7 +190,7 @@ json run_point(const Point& p, bool quiet) {
   // Before (X) and after (G) from the unflagged records, as rlg-paper does.
   std::vector<double> x, g;
   std::uint32_t status_or = 0;
-  std::vector<std::uint64_t> bit_counts(11, 0);
+  std::vector<std::uint64_t> bit_counts(16, 0);  // every bit of the 16-bit record status (the named ones become columns)
   for (const auto& r : run.records) {
     status_or |= r.status;
     for (std::size_t b = 0; b < bit_counts.size(); ++b) bit_counts[b] += (r.status >> b) & 1U;
@@ -242,7 +242,10 @@ json run_point(const Point& p, bool quiet) {
   row["x_error_rms_counts"] = opt(xe ? std::optional<double>(xe->rms_counts) : std::nullopt);
   row["x_error_periods"] = xe ? xe->spans : 0;
   row["status_or"] = status_or;
-  for (std::size_t b = 0; b < bit_counts.size(); ++b) row["flag_" + host::status_names(1U << b)] = bit_counts[b];
+  for (std::size_t b = 0; b < bit_counts.size(); ++b) {
+    const std::string name = host::status_names(1U << b);
+    if (name.rfind("unknown", 0) != 0) row["flag_" + name] = bit_counts[b];
+  }
   row["records"] = run.records.size();
   row["records_unflagged"] = x.size();
   row["crossings"] = run.firmware_crossings;

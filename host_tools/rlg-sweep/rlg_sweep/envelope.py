@@ -26,11 +26,6 @@ FLOOR_RATIO_LOW = 0.90
 FLOOR_RATIO_HIGH = 1.10
 CALIBRATION_PERCENT = 1.0
 
-FLAG_COLUMNS = [
-    "flag_above_dither_bias", "flag_adc_clip", "flag_counter_skip", "flag_crossing_rejected",
-    "flag_dither_stopped", "flag_estimating", "flag_front_end_not_ready", "flag_no_turnaround_sync",
-    "flag_sample_gap", "flag_signal_loss_ch1", "flag_signal_loss_ch2",
-]
 
 
 def _val(r, col):
@@ -49,7 +44,7 @@ def classify(rows):
     at_floor = all(v is not None and FLOOR_RATIO_LOW <= v <= FLOOR_RATIO_HIGH for v in ratios)
     calibrated = all(v is not None and abs(v) <= CALIBRATION_PERCENT for v in errs)
     flagged = recs > 0 and unflagged == 0
-    bits = sorted({c[len("flag_"):] for r in rows for c in FLAG_COLUMNS if (r.get(c) or 0) > 0})
+    bits = sorted({c[len("flag_"):] for r in rows for c in r if c.startswith("flag_") and (r.get(c) or 0) > 0})
     fin = [v for v in ratios if v is not None]
     ferr = [abs(v) for v in errs if v is not None]
     imp = [v for v in (_val(r, "improvement") for r in rows) if v is not None]

@@ -42,7 +42,8 @@ def main(rlg_point, work):
     t.check(len(keys) == 8 and set(keys) == set(table), f"8 points expanded, {len(table)} rows, same keys")
     need = ["arw_before_deg_rt_h", "arw_after_deg_rt_h", "arw_floor_deg_rt_h", "improvement", "after_over_floor",
             "lockin_error_percent", "offset_angle_error_deg", "x_error_rms_counts", "status_or", "records",
-            "records_unflagged", "crossings", "wall_s", "firmware_version", "flag_above_dither_bias"]
+            "records_unflagged", "crossings", "wall_s", "firmware_version", "flag_above_dither_bias",
+            "flag_no_valid_signal", "flag_orientation_reversed", "flag_dither_frequency_off"]
     t.check(all(all(c in row for c in need) for row in table.values()), "every row has every measurement column")
     # 20 s at 10 records/s: 200 output instants; the first sets the base and
     # the last is the stream's end (sample 4e7, one past the last sample): 198 records.
