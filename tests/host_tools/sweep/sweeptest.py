@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 REPO = Path(__file__).resolve().parents[3]
@@ -86,8 +87,15 @@ def wait_for(cond, timeout, what, interval=0.05):
 
 
 def rows(folder):
+    """The table as it is now. Read in one open: the sweep replaces the file
+    whole (temporary file, rename) after every row, and a reader that opens
+    the path twice (pyarrow's footer, then its pages) can meet two versions."""
     p = Path(folder) / "results.parquet"
-    return {r["key"]: r for r in pq.read_table(p).to_pylist()} if p.exists() else {}
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        return {}
+    return {r["key"]: r for r in pq.read_table(pa.BufferReader(data)).to_pylist()}
 
 
 def comparable(row):
