@@ -162,8 +162,8 @@ template <bool SameT>
                                                 std::int16_t* __restrict out) {
   const double* __restrict er = arrays.er;
   const double* __restrict ei = arrays.ei;
-  const double* __restrict W = arrays.om;
-  const double* __restrict Wd = arrays.omd;
+  const double* __restrict psi1 = arrays.om;   // psi'
+  const double* __restrict psi2 = arrays.omd;  // psi''
   const double* __restrict noise1 = arrays.noise1;
   const double* __restrict noise2 = arrays.noise2;
   const ReadoutParams p = params;
@@ -172,8 +172,8 @@ template <bool SameT>
     // apart in sample_phase gives these numbers bit for bit as one loop did.)
     const double er_ = er[s];
     const double ei_ = ei[s];
-    const double om = W[s];
-    const double omd = Wd[s];
+    const double om = psi1[s];
+    const double omd = psi2[s];
     const double h1r = er_ * p.rho_re - ei_ * p.rho_im;  // e^{i psi_H1}
     const double h1i = er_ * p.rho_im + ei_ * p.rho_re;
     const double h2r = h1r * p.quad_re - h1i * p.quad_im;
