@@ -19,6 +19,7 @@ DitherModel::DitherModel(const Scenario& s, double amplitude_rad)
       sigma_(s.noise_injection_percent / 100.0),
       u0_(s.dither_initial_phase_deg / 360.0),
       model_(s.noise_model),
+      outages_(s.dither_outages),
       rng_(s.seed, kStreamDither) {
   // The first half cycle that can be needed is the one before the start.
   const auto k_start = static_cast<std::int64_t>(std::llround(2.0 * u0_));
@@ -29,13 +30,30 @@ double DitherModel::amplitude(std::int64_t k) {
   while (next_k_ <= k) {
     double n = normal_(rng_);
     n = std::clamp(n, -4.0, 4.0);
-    ring_[static_cast<std::size_t>(next_k_ % kRing + kRing) % kRing] = a0_ * (1.0 + sigma_ * n);
+    double a = a0_ * (1.0 + sigma_ * n);
+    if (!outages_.empty()) a *= outage_envelope((0.5 * static_cast<double>(next_k_) - u0_) / f_hz_);  // rate peak k
+    ring_[static_cast<std::size_t>(next_k_ % kRing + kRing) % kRing] = a;
     ++next_k_;
     if (next_k_ - first_k_ > kRing) first_k_ = next_k_ - kRing;
   }
   // Time only moves forward; asking further back than the ring holds is a bug.
   if (k < first_k_) k = first_k_;
   return ring_[static_cast<std::size_t>(k % kRing + kRing) % kRing];
+}
+
+double DitherModel::outage_envelope(double t) const {
+  // The level recovering since `from` from `level` with time constant `tau`.
+  double from = 0.0, level = 1.0, tau = 1.0;
+  auto recovered = [&](double x) { return 1.0 - (1.0 - level) * std::exp(-(x - from) / tau); };
+  for (const DitherOutage& o : outages_) {
+    if (t < o.start_s) break;
+    const double at_start = recovered(o.start_s);
+    if (t < o.start_s + o.duration_s) return at_start * std::exp(-(t - o.start_s) / o.ring_time_s);
+    from = o.start_s + o.duration_s;
+    level = at_start * std::exp(-o.duration_s / o.ring_time_s);
+    tau = o.ring_time_s;
+  }
+  return recovered(t);
 }
 
 DitherState DitherModel::eval(std::int64_t k, double x, double sx, double cx) {

@@ -136,6 +136,28 @@ Scenario parse_scenario(const json& doc, const std::filesystem::path& base_dir) 
       n.number("sigma_percent", s.noise_injection_percent, 0.0, 20.0, "%");
       n.finish();
     }
+    if (const json* outages = r.get("outages")) {
+      if (!outages->is_array()) {
+        throw ScenarioError(fmt::format("dither.outages: expected an array of {{start_s, duration_s, ring_time_s}}, got {}",
+                                        type_name(*outages)));
+      }
+      double end_before = -1.0;
+      for (std::size_t i = 0; i < outages->size(); ++i) {
+        const std::string path = fmt::format("dither.outages[{}]", i);
+        ObjectReader o((*outages)[i], path);
+        DitherOutage out;
+        o.number("start_s", out.start_s, 0.0, 1e6, "s");
+        o.number("duration_s", out.duration_s, 0.0, 1e6, "s");
+        o.number("ring_time_s", out.ring_time_s, 0.005, 10.0, "s");
+        o.finish();
+        if (out.start_s < end_before) {
+          throw ScenarioError(fmt::format("{}.start_s: {} s is before the end of the outage before it ({} s); outages must "
+                                          "be in time order and must not overlap", path, out.start_s, end_before));
+        }
+        end_before = out.start_s + out.duration_s;
+        s.dither_outages.push_back(out);
+      }
+    }
     r.finish();
   }
   if (const json* l = top.object("lockin")) {
@@ -341,6 +363,13 @@ json to_json(const Scenario& s) {
   json dither = {{"frequency_hz", s.dither_frequency_hz},
                  {"initial_phase_deg", s.dither_initial_phase_deg},
                  {"noise_injection", {{"model", name_of(s.noise_model)}, {"sigma_percent", s.noise_injection_percent}}}};
+  if (!s.dither_outages.empty()) {
+    json outages = json::array();
+    for (const auto& o : s.dither_outages) {
+      outages.push_back({{"start_s", o.start_s}, {"duration_s", o.duration_s}, {"ring_time_s", o.ring_time_s}});
+    }
+    dither["outages"] = outages;
+  }
   if (s.dither_amplitude_arcsec) {
     dither["amplitude_arcsec"] = *s.dither_amplitude_arcsec;
   } else {
@@ -413,7 +442,11 @@ Derived derive(const Scenario& s) {
   // The angle-envelope model adds the envelope's own derivative: |dA/dphi| is
   // at most 15/(4 pi) = 1.2 times the step between two amplitudes (8 sigma),
   // so |rate| <= w (A + 1.2 dA).
-  const double amp_max = 1.0 + 14.0 * s.noise_injection_percent / 100.0;
+  // An outage's ring-down or build-up moves the amplitude by up to
+  // 1 / (2 f_d tau) of it per half cycle, a step like noise injection's.
+  double outage_step = 0.0;
+  for (const auto& o : s.dither_outages) outage_step = std::max(outage_step, 1.0 / (2.0 * s.dither_frequency_hz * o.ring_time_s));
+  const double amp_max = 1.0 + 14.0 * s.noise_injection_percent / 100.0 + 2.4 * outage_step;
   d.max_beat_hz = d.dither_peak_beat_hz * amp_max + K * d.max_input_rate_rad_per_s +
                   d.lockin_beat_rad_per_s * (1.0 + std::fabs(s.lockin_drift_percent) / 100.0) / kTwoPi;
   return d;

@@ -104,3 +104,28 @@ TEST_P(DitherModels, AmplitudeVariesByTheNoiseInjectionSigma) {
 
 INSTANTIATE_TEST_SUITE_P(BothModels, DitherModels,
                          ::testing::Values(NoiseInjectionModel::AngleEnvelope, NoiseInjectionModel::RateEnvelope));
+
+// A dither outage: the half cycles' amplitudes follow the ring-down from the
+// outage's start and the build-up after its end (time constant tau), and
+// the amplitudes outside it are the undisturbed ones (the same draws).
+TEST(DitherOutage, AmplitudesRingDownAndBuildUpWithTheirTimeConstant) {
+  Scenario s = with_model(NoiseInjectionModel::AngleEnvelope);
+  const double a0 = derive(s).dither_amplitude_rad;
+  DitherModel plain(s, a0);
+  s.dither_outages = {DitherOutage{1.0, 0.3, 0.02}};
+  DitherModel stopped(s, a0);
+  const double f = s.dither_frequency_hz;
+  double worst = 0;
+  for (std::int64_t k = 0; k < static_cast<std::int64_t>(4 * f); ++k) {
+    const double t = 0.5 * static_cast<double>(k) / f;  // rate peak k (dither phase 0 at t = 0)
+    double e = 1.0;
+    if (t >= 1.0 && t < 1.3) e = std::exp(-(t - 1.0) / 0.02);
+    if (t >= 1.3) e = 1.0 - (1.0 - std::exp(-0.3 / 0.02)) * std::exp(-(t - 1.3) / 0.02);
+    const double got = stopped.amplitude(k), want = plain.amplitude(k) * e;
+    worst = std::max(worst, std::fabs(got - want) / a0);
+  }
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_LT(stopped.outage_envelope(1.29), 1e-6);  // stopped: e^-14.5
+  EXPECT_NEAR(stopped.outage_envelope(1.3 + 0.02), 1.0 - std::exp(-1.0), 1e-6);
+  EXPECT_EQ(stopped.outage_envelope(0.99), 1.0);
+}

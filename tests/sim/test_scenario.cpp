@@ -139,6 +139,24 @@ TEST(Scenario, ConflictingDitherStrengthAndBadJson) {
   }
 }
 
+TEST(Scenario, DitherOutagesAreCheckedAndRoundTrip) {
+  json doc = paper_doc();
+  apply_override(doc, R"(dither.outages=[{"start_s": 1, "duration_s": 0.5}, {"start_s": 2, "duration_s": 1, "ring_time_s": 0.1}])");
+  const Scenario s = parse_scenario(doc);
+  ASSERT_EQ(s.dither_outages.size(), 2u);
+  EXPECT_EQ(s.dither_outages[0].ring_time_s, 0.05);  // the default
+  EXPECT_EQ(s.dither_outages[1].ring_time_s, 0.1);
+  EXPECT_EQ(parse_scenario(to_json(s)).dither_outages.size(), 2u);
+  EXPECT_NE(error_with(R"(dither.outages=[{"start_s": 1, "duration_s": 2}, {"start_s": 2.5, "duration_s": 1}])")
+                .find("dither.outages[1].start_s: 2.5 s is before the end of the outage before it (3 s)"),
+            std::string::npos);
+  EXPECT_NE(error_with(R"(dither.outages=[{"start_s": 1, "duration_s": 2, "ring_time_s": 0.001}])")
+                .find("dither.outages[0].ring_time_s"),
+            std::string::npos);
+  EXPECT_NE(error_with(R"(dither.outages={"start_s": 1})").find("dither.outages: expected an array"), std::string::npos);
+  EXPECT_NE(error_with(R"(dither.outages=[{"start": 1}])").find("dither.outages[0].start: unknown field"), std::string::npos);
+}
+
 TEST(Scenario, RateProfileFileIsCheckedLineByLine) {
   const auto dir = std::filesystem::temp_directory_path() / "rlg_profile_test";
   std::filesystem::create_directories(dir);

@@ -103,6 +103,12 @@ class DitherModel {
   double mean_amplitude_rad() const { return a0_; }
   /// Amplitude of half cycle k (rad; for RateEnvelope it is rate/omega).
   double amplitude(std::int64_t k);
+  /// The outages' envelope at time t (1 outside them and once built up
+  /// again; Scenario::dither_outages): a ring-down exp(-(t - start)/tau)
+  /// from the level at the start, then a build-up 1 - (1 - e_end)
+  /// exp(-(t - end)/tau). It scales every half cycle's amplitude at its rate
+  /// peak.
+  double outage_envelope(double t_s) const;
 
  private:
   double f_hz_;
@@ -111,6 +117,7 @@ class DitherModel {
   double sigma_;
   double u0_;
   NoiseInjectionModel model_;
+  std::vector<DitherOutage> outages_;
   Xoshiro256pp rng_;
   NormalZiggurat normal_;
   // Amplitudes of half cycles [first_k_, first_k_ + size) in a ring.

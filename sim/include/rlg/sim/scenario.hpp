@@ -39,6 +39,16 @@ struct RatePoint {
   double rate_deg_per_h;
 };
 
+/// The dither stopping and starting again (a drive fault, a loop losing
+/// lock): from `start_s` the block rings down with the time constant
+/// `ring_time_s` (Q / (pi f_d)), and after `duration_s` the drive builds the
+/// amplitude up again with the same time constant.
+struct DitherOutage {
+  double start_s = 0.0;
+  double duration_s = 0.0;
+  double ring_time_s = 0.05;
+};
+
 struct ChannelReadout {
   double amplitude_v = 0.8;      ///< fringe amplitude at the ADC input
   double offset_v = 0.0;         ///< DC offset at the ADC input
@@ -72,6 +82,7 @@ struct Scenario {
   double dither_initial_phase_deg = 0.0;
   NoiseInjectionModel noise_model = NoiseInjectionModel::AngleEnvelope;
   double noise_injection_percent = 3.0;
+  std::vector<DitherOutage> dither_outages;  ///< time-ordered, not overlapping
 
   // lock-in
   double lockin_deg_per_h = 109.0;
