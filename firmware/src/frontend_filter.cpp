@@ -132,6 +132,15 @@ bool frontend_fold(FrontEndState& st) {
   return st.n_acc >= FrontEndState::kSolveEvery;
 }
 
+bool frontend_take_window(FrontEndState& st, const RingEntry* ring, std::uint64_t first, std::uint64_t last,
+                          std::uint64_t step) {
+  if (frontend_full(st)) return true;
+  if (st.n_acc + st.n_sub == 0) st.points_from = first;
+  frontend_accumulate_window(st, ring, first, last, step);
+  st.points_until = last + 1;
+  return frontend_fold(st);
+}
+
 bool frontend_step(FrontEndState& st) {
   if (st.n_sub < FrontEndState::kSubBlock) return false;
   frontend_fold(st);
@@ -141,6 +150,10 @@ bool frontend_step(FrontEndState& st) {
 bool frontend_solve(FrontEndState& st) {
   if (st.n_acc < FrontEndState::kSolveEvery) return false;
   ++st.attempts;
+  // Points near a disturbance give verdicts, but no new correction while
+  // one fitted on clean points is in force.
+  const bool keep = st.points_disturbed && st.corr.valid && st.corr_clean &&
+                    st.discards_in_row < FrontEndState::kMaxDiscards;
 
   const double n = static_cast<double>(st.n_acc);
   const double* M = st.acc;
@@ -216,7 +229,10 @@ bool frontend_solve(FrontEndState& st) {
   if (st.not_ellipse) st.corr.valid = false;
   st.verdict_bits = (st.loss1 ? status_bits::kSignalLossCh1 : 0U) | (st.loss2 ? status_bits::kSignalLossCh2 : 0U) |
                     (st.not_ellipse ? status_bits::kNoValidSignal : 0U);
-  if (ok && !st.loss1 && !st.loss2) {
+  if (keep && !st.not_ellipse) {
+    ++st.discards_in_row;
+    ++st.discards;
+  } else if (ok && !st.loss1 && !st.loss2) {
     const double o1 = st.cx + p * scale;
     const double o2 = st.cy + q * scale;
     const double cos_e = std::sqrt(1.0 - sin_e * sin_e);
@@ -233,13 +249,16 @@ bool frontend_solve(FrontEndState& st) {
     corr.amp2_codes = A2;
     corr.quad_error_rad = std::asin(sin_e);
     corr.valid = true;
+    st.corr_clean = !st.points_disturbed;
     ++st.solves;
     // Next moments about the updated offsets (better conditioning).
     st.cx = corr.thr1;
     st.cy = corr.thr2;
   }
+  if (!keep || st.not_ellipse) st.discards_in_row = 0;
   for (auto& v : st.acc) v = 0;
   st.n_acc = 0;
+  st.points_disturbed = false;
   return true;
 }
 

@@ -4,13 +4,24 @@
 
 namespace rlg::fw {
 
-void record_status_init(RecordStatusState& st, std::uint32_t period_samples) {
+void record_status_init(RecordStatusState& st, std::uint32_t period_samples, std::uint64_t hold_samples) {
   for (auto& v : st.status) v = 0;
   for (auto& v : st.crossings) v = 0;
   st.period_samples = period_samples;
   for (auto& v : st.gap_from) v = 0;
   for (auto& v : st.gap_until) v = 0;
   st.gaps = 0;
+  st.hold_samples = hold_samples;
+  st.held_head = 0;
+  st.held_count = 0;
+}
+
+void record_flag_range(RecordStatusState& st, std::uint64_t from, std::uint64_t until, std::uint32_t bits) {
+  if (bits == 0 || until <= from) return;
+  const std::uint64_t p0 = from / st.period_samples;
+  std::uint64_t p1 = (until - 1) / st.period_samples;
+  if (p1 - p0 >= RecordStatusState::kSlots) p1 = p0 + RecordStatusState::kSlots - 1;
+  for (std::uint64_t p = p0; p <= p1; ++p) st.status[p % RecordStatusState::kSlots] |= bits;
 }
 
 void record_gap(RecordStatusState& st, std::uint64_t from, std::uint64_t until) {
@@ -50,6 +61,7 @@ bool record_make(RecordStatusState& st, const SyncOutput& o, std::uint32_t seque
   record_take(st, o.instant, status, crossings);
   if (o.first) return false;
   if (o.from_counter) status |= status_bits::kNoTurnaroundSync;
+  if (o.near_disturbance) status |= status_bits::kSettling;
   r = OutputRecord{sequence, o.instant, o.x_q24, o.y_q16, o.z_q16, o.x_q24, status, crossings};
   if ((status & status_bits::kNoValidSignal) != 0) {
     // No interferometer signal in the period: whatever the crossing analysis

@@ -1,5 +1,8 @@
 #include "rlg/fw/pipeline_config.hpp"
 
+#include "rlg/fw/output_record.hpp"
+#include "rlg/fw/sync_lowpass.hpp"
+
 namespace rlg::fw {
 
 const char* status_text(Status s) {
@@ -18,6 +21,7 @@ const char* status_text(Status s) {
     case Status::CompensationOutOfRange: return "compensation a or b beyond +-2e-3 counts per sample unit (a_q40, b_q40 beyond +-2199023255)";
     case Status::TooManySinks: return "no free sink slot: the pipeline feeds at most kMaxRecordSinks record and kMaxCrossingSinks crossing sinks";
     case Status::NoSink: return "a sink without a function";
+    case Status::OutputRateTooFastForDither: return "output rate too fast for the dither: an output instant waits for its turnarounds longer than the firmware keeps output periods (16 raw-counter snapshots); lower output_rate_millihz";
   }
   return "unknown status";
 }
@@ -70,6 +74,20 @@ Status validate(const PipelineConfig& cfg, DerivedConfig& out) {
   out.code_max = (1 << (cfg.adc_bits - 1)) - 1;
   out.code_min = -(1 << (cfg.adc_bits - 1));
   out.fallback_lag_samples = 4ULL * half + (std::uint64_t{out.boxcar} + 1) * half + 2ULL * reach + kMaxBlockSamples;
+  // A record leaves once the signal monitor's span verdicts on its period
+  // are in: they reach two spans back (signal_monitor_frame()).
+  const std::uint64_t span = (half + kFrameSamples - 1) / kFrameSamples * kFrameSamples;
+  out.verdict_lag_samples = 2 * span;
+  // Output periods in flight: the raw-counter snapshots of the instants
+  // still waiting for turnarounds (one a period, a block more at most), the
+  // status slots of the periods not yet recorded (the wait and the hold),
+  // the instants held for their verdicts. Each within what the state keeps.
+  const std::uint64_t wait = out.fallback_lag_samples + kMaxBlockSamples;
+  if (wait / period + 2 > SyncLowpassState::kSnapshots ||
+      (wait + out.verdict_lag_samples) / period + 2 > RecordStatusState::kSlots ||
+      out.verdict_lag_samples / period + 2 > RecordStatusState::kHeld) {
+    return Status::OutputRateTooFastForDither;
+  }
   return Status::Ok;
 }
 

@@ -47,9 +47,21 @@ void signal_monitor_init(SignalMonitorState& st, std::int32_t code_min, std::int
   st.code_min = code_min;
   st.code_max = code_max;
   st.min_range_codes = 2 * loss_threshold_codes;
-  st.span_length = half_period_samples;
-  st.span.lo1 = st.span.lo2 = INT32_MAX;
-  st.span.hi1 = st.span.hi2 = INT32_MIN;
+  st.span_frames = (half_period_samples + kFrameSamples - 1) / kFrameSamples;
+  channel_range_reset(st.span);
+}
+
+void signal_monitor_find_clip(const SignalMonitorState& st, const RingEntry* ring, std::uint64_t first,
+                              std::uint32_t pairs, std::uint64_t& first_clip, std::uint64_t& last_clip) {
+  first_clip = first + pairs;
+  last_clip = first;
+  for (std::uint32_t i = 0; i < pairs; ++i) {
+    const RingEntry& e = ring[(first + i) & kRingMask];
+    if (e.ch1 <= st.code_min || e.ch2 <= st.code_min || e.ch1 >= st.code_max || e.ch2 >= st.code_max) {
+      if (first_clip > first + i) first_clip = first + i;
+      last_clip = first + i;
+    }
+  }
 }
 
 }  // namespace rlg::fw

@@ -122,4 +122,20 @@ void updown_counter_block_ref(UpDownCounterState& st, CounterThresholds thr, con
   channel_range_ref(in, pairs, range);
 }
 
+void updown_counter_find_skips(const RingEntry* ring, std::uint64_t first, std::uint32_t pairs, CounterThresholds thr,
+                               std::uint32_t prev_code, std::uint64_t& first_skip, std::uint64_t& last_skip) {
+  first_skip = first + pairs;
+  last_skip = first;
+  std::uint32_t prev = prev_code & 3U;
+  for (std::uint32_t i = 0; i < pairs; ++i) {
+    const RingEntry& e = ring[(first + i) & kRingMask];
+    const std::uint32_t code = counter_code(e.ch1, e.ch2, thr.thr1, thr.thr2);
+    if (kCounterSkip[(prev << 2) | code] != 0) {
+      if (first_skip > first + i) first_skip = first + i;
+      last_skip = first + i;
+    }
+    prev = code;
+  }
+}
+
 }  // namespace rlg::fw

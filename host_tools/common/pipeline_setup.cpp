@@ -77,27 +77,22 @@ fw::PipelineConfig pipeline_config(const FirmwareSettings& s) {
   fw::DerivedConfig d{};
   const fw::Status st = fw::validate(c, d);
   switch (st) {
-    case fw::Status::Ok: {
+    case fw::Status::Ok:
+      return c;
+    case fw::Status::OutputRateTooFastForDither: {
       // The raw-counter fallback (start-up, a stopped dither, above the bias)
       // keeps a counter snapshot for each output instant until it expires,
-      // fallback_lag_samples later; a block adds up to kMaxBlockSamples more.
-      // More instants than its 16 snapshots and the oldest are lost: their
-      // records get X = 0 and the next one the rest (found by fuzz_raw_capture
-      // at 200 kHz and 1000 records/s). Refused here until the firmware keeps
-      // enough; 2 MHz, 1 MHz and 500 kHz take 1000 records/s.
-      const std::uint64_t pending = (d.fallback_lag_samples + fw::kMaxBlockSamples) / d.output_period_samples + 2;
-      if (pending > static_cast<std::uint64_t>(fw::SyncLowpassState::kSnapshots)) {
-        const std::uint64_t wait = d.fallback_lag_samples + fw::kMaxBlockSamples;
-        throw SettingsError("output_rate_hz", fmt::format("output rate: {} records/s is too fast for {} Hz: an output instant waits {} samples "
-                                        "({:.1f} output periods) for its turnarounds, so {} raw-counter snapshots would be "
-                                        "needed and the firmware keeps {}; at most {:.6g} records/s at this sample rate "
-                                        "and dither frequency", s.output_rate_hz, s.sample_rate_hz, wait,
-                                        static_cast<double>(wait) / d.output_period_samples, pending,
-                                        fw::SyncLowpassState::kSnapshots,
-                                        s.sample_rate_hz * (fw::SyncLowpassState::kSnapshots - 2) /
-                                            static_cast<double>(d.fallback_lag_samples + fw::kMaxBlockSamples)));
-      }
-      return c;
+      // fallback_lag_samples later (a block more at most); the firmware keeps
+      // 16 and refuses a rate that needs more.
+      const std::uint64_t wait = d.fallback_lag_samples + fw::kMaxBlockSamples;
+      const std::uint64_t pending = wait / d.output_period_samples + 2;
+      throw SettingsError("output_rate_hz", fmt::format("output rate: {} records/s is too fast for {} Hz: an output instant waits {} samples "
+                                      "({:.1f} output periods) for its turnarounds, so {} raw-counter snapshots would be "
+                                      "needed and the firmware keeps {}; at most {:.6g} records/s at this sample rate "
+                                      "and dither frequency", s.output_rate_hz, s.sample_rate_hz, wait,
+                                      static_cast<double>(wait) / d.output_period_samples, pending,
+                                      fw::SyncLowpassState::kSnapshots,
+                                      s.sample_rate_hz * (fw::SyncLowpassState::kSnapshots - 2) / static_cast<double>(wait)));
     }
     case fw::Status::OutputPeriodNotWhole:
       throw SettingsError("output_rate_hz", fmt::format("output rate: {} records/s gives an output period of {:.6g} samples at {} Hz; it must "

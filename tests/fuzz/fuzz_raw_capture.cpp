@@ -39,18 +39,6 @@
 
 namespace {
 
-namespace sb = rlg::fw::status_bits;
-// Status bits the firmware raises at the sample they concern. The others
-// (adc_clip, counter_skip, signal_loss_*, front_end_not_ready,
-// dither_stopped, above_dither_bias) are raised once per block, in the period
-// of the block's first sample (pipeline.cpp: record_flag(st.records, first,
-// ...)), so a block that spans several output periods flags only the first:
-// found by this target at 100 kHz and 1000 records/s (records 100 samples
-// long, blocks of 1024: record 0 lacks front_end_not_ready and dither_stopped
-// that 7-pair blocks give it; corpus/raw_capture/block_flags). A firmware
-// matter (firmware/ is not changed here); until it is fixed those bits are
-// compared only with RLG_FUZZ_ALL_STATUS_BITS set.
-constexpr std::uint32_t kSampleExactBits = sb::kSampleGap | sb::kCrossingRejected | sb::kNoTurnaroundSync | sb::kEstimating;
 
 struct Run {
   std::vector<rlg::fw::OutputRecord> records;
@@ -175,9 +163,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     RLG_FUZZ_CHECK(x.sequence == i);
     RLG_FUZZ_CHECK(x.end_sample > last_end && x.end_sample <= pairs);
     last_end = x.end_sample;
-    const bool same_status = std::getenv("RLG_FUZZ_ALL_STATUS_BITS") != nullptr
-                                 ? x.status == y.status
-                                 : (x.status & kSampleExactBits) == (y.status & kSampleExactBits);
+    const bool same_status = x.status == y.status;  // every bit: the firmware charges each at its samples
     if (std::getenv("RLG_FUZZ_VERBOSE") != nullptr && !(x.end_sample == y.end_sample && x.x_q24 == y.x_q24 && x.y_q16 == y.y_q16 &&
                                                         x.z_q16 == y.z_q16 && same_status && x.crossings == y.crossings)) {
       std::fprintf(stderr, "record %zu (blocks %zu / %zu): end %llu/%llu x %lld/%lld y %lld/%lld z %lld/%lld status %x/%x crossings %u/%u\n",

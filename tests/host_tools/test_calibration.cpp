@@ -482,7 +482,8 @@ std::vector<rlg::fw::OutputRecord> dithered_records(const rlg::fw::PipelineConfi
 // waits longer for its turnarounds than the firmware's 16 raw-counter
 // snapshots cover, so with 1024-pair blocks the start-up records (made from
 // the raw counter) lose theirs: X = 0, the next record gets the rest, and the
-// records depend on the block size. pipeline_config refuses such a rate; the
+// records depend on the block size. The firmware refuses such a rate
+// (OutputRateTooFastForDither) and pipeline_config says why; the
 // rates the project uses (up to 1000 records/s at 500 kHz, 1 MHz, 2 MHz) are
 // taken and give the same records whatever the blocks.
 TEST(PipelineSetup, AnOutputRateTheRawCounterFallbackCannotKeepUpWithIsRefused) {
@@ -499,16 +500,15 @@ TEST(PipelineSetup, AnOutputRateTheRawCounterFallbackCannotKeepUpWithIsRefused) 
   }
   s.output_rate_hz = 500;
   const rlg::fw::PipelineConfig ok = pipeline_config(s);
-  // What the refusal prevents: the firmware itself takes 1000 records/s at
-  // 200 kHz, and its records then differ between blocks of 1 and 1024 (this
-  // part fails once the firmware keeps enough snapshots: then drop the refusal).
+  // The firmware itself refuses it (validate(): the snapshots it keeps), so
+  // no caller can run it and get records that depend on the blocks.
   rlg::fw::PipelineConfig fast = ok;
   fast.output_rate_millihz = 1'000'000;
-  const auto one = dithered_records(fast, 2e5, 345.168, 8192, 1), big = dithered_records(fast, 2e5, 345.168, 8192, 1024);
-  ASSERT_EQ(one.size(), big.size());
-  std::size_t differ = 0;
-  for (std::size_t i = 0; i < one.size(); ++i) differ += one[i].x_q24 != big[i].x_q24;
-  EXPECT_GT(differ, one.size() / 4) << "the firmware no longer loses raw-counter snapshots at this rate";
+  auto st = std::make_unique<rlg::fw::PipelineState>();
+  EXPECT_EQ(rlg::fw::pipeline_init(*st, fast, rlg::fw::RecordSink{}), rlg::fw::Status::OutputRateTooFastForDither);
+  rlg::fw::DerivedConfig d{};
+  EXPECT_EQ(rlg::fw::validate(fast, d), rlg::fw::Status::OutputRateTooFastForDither);
+  EXPECT_EQ(d.fallback_lag_samples + rlg::fw::kMaxBlockSamples, 3960u);  // the wait the message gives
   // Accepted rates: identical records at every block size.
   for (double fs : {5e5, 1e6, 2e6}) {
     FirmwareSettings t = settings_for(fs, 14, 359);

@@ -74,6 +74,7 @@ struct CrossingDetectState {
   samples_q16 last_t0_q16 = 0;          ///< the previous turnaround's zero-rate instant
   samples_q16 last2_t0_q16 = 0;         ///< the one before
   std::uint32_t t0_count = 0;           ///< turnarounds analysed (saturates at 2)
+  std::uint32_t clean_t0s = 0;          ///< of the last two, how many in a row were clean (learnt from)
   samples_q16 half_period_q16 = 0;      ///< measured dither half period (IIR), samples Q.16
   std::int64_t half_period_q32 = 0;     ///< the same in the IIR's own precision, samples Q.32
   std::uint32_t half_period_updates = 0;///< IIR updates so far (the gear; saturates at 2^16)
@@ -154,7 +155,10 @@ inline void crossing_detect_drop_pending(CrossingDetectState& st) { st.n_pending
 /// does not bias it; a spacing is taken within a factor 2 of nominal, and
 /// once the gain is 1/16 or less within 1/16 of the estimate (a missed
 /// turnaround's 1.5 half periods are not). The offset's IIR has gain 1/16.
-inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16);
+/// Without `learn` (a turnaround whose window met disturbed samples) only
+/// the history moves on: the estimates keep what clean turnarounds taught
+/// them, so nothing needs to converge again after a disturbance.
+inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16, bool learn = true);
 
 /// The turnaround watchdog at the end of a block that ends before sample
 /// `n`, with the count `count_now`: no firing for four nominal half periods
@@ -175,14 +179,17 @@ inline std::uint64_t dither_measured_millihz(const CrossingDetectState& st, std:
 
 // --- implementation (inline: once per block or per crossing) ----------------
 
-inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16) {
+inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16, bool learn) {
   const samples_q16 h = st.half_period_q16;
-  if (st.t0_count >= 1) {
+  // Clean turnarounds in a row before this one: a spacing is learnt from
+  // only when both of its ends are clean.
+  const std::uint32_t clean = learn ? st.clean_t0s : 0;
+  if (clean >= 1) {
     const samples_q16 dev = t0_q16 - st.last_t0_q16 - h;  // +-2 offset, alternating
     const samples_q16 adev = dev < 0 ? -dev : dev;
     if (adev < 3 * (h / 4)) st.turn_offset_q16 += (adev / 2 - st.turn_offset_q16) >> 4;  // not a missed turnaround
   }
-  if (st.t0_count >= 2) {
+  if (clean >= 2) {
     const samples_q16 half = (t0_q16 - st.last2_t0_q16) / 2;
     const samples_q16 nominal = static_cast<samples_q16>(st.half_period_nominal) << 16;
     const std::uint32_t m = st.half_period_updates + 1;
@@ -200,6 +207,7 @@ inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16) {
   st.last2_t0_q16 = st.last_t0_q16;
   st.last_t0_q16 = t0_q16;
   st.t0_count = st.t0_count < 2 ? st.t0_count + 1 : 2;
+  st.clean_t0s = learn ? (clean < 2 ? clean + 1 : 2) : 0;
 }
 
 inline std::uint32_t turnaround_watchdog(const CrossingDetectState& st, std::uint64_t n, std::int64_t count_now,

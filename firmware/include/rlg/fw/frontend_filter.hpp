@@ -82,6 +82,17 @@ struct FrontEndState {
   double fit_residual;           ///< latest fit's rms(rho^2 - 1); -1 when the conic was no ellipse (for status and tools)
   std::uint32_t attempts;        ///< number of solves attempted (each gives the verdicts above)
   std::uint32_t verdict_bits;    ///< the verdicts as status bits: kSignalLossCh1/Ch2 (loss1/loss2), kNoValidSignal (not_ellipse)
+  // Disturbances (frontend_note_disturbance()): a fit on points near a
+  // clip, a lost channel, a gap, ... does not replace a correction fitted
+  // on clean points (its verdicts stand), unless the disturbance lasts
+  // kMaxDiscards solves.
+  static constexpr std::uint32_t kMaxDiscards = 2;
+  std::uint64_t points_from;     ///< stream sample of the first point since the last solve
+  std::uint64_t points_until;    ///< one past the last point's sample
+  bool points_disturbed;         ///< a disturbance met the points since the last solve
+  bool corr_clean;               ///< the correction in force was fitted on undisturbed points
+  std::uint32_t discards_in_row; ///< fits in a row whose correction was discarded (disturbed points)
+  std::uint32_t discards;        ///< fits discarded so far (for tools)
 };
 
 /// The front end's verdicts as status bits (frontend_solve() sets them).
@@ -144,9 +155,33 @@ bool frontend_step(FrontEndState& st);
 /// enough points are in for a solve (frontend_solve() would attempt one).
 bool frontend_fold(FrontEndState& st);
 
+/// Enough points are in for a solve: the front end takes no more until it
+/// has solved (or discarded) them.
+inline bool frontend_full(const FrontEndState& st) { return st.n_acc >= FrontEndState::kSolveEvery; }
+
+/// The pipeline's step for one turnaround window: the points of stream
+/// samples first, first + step, ... <= last through
+/// frontend_accumulate_window() (the kernel), their span remembered for
+/// the disturbances that may yet be found on them, and the sub-block
+/// folded. Returns frontend_fold()'s answer. Nothing is taken while full.
+bool frontend_take_window(FrontEndState& st, const RingEntry* ring, std::uint64_t first, std::uint64_t last,
+                          std::uint64_t step);
+
+/// A disturbance (clip, lost channel, gap, ...) on stream samples before
+/// `until`: the points since the last solve are disturbed when any lies
+/// before it.
+inline void frontend_note_disturbance(FrontEndState& st, std::uint64_t until) {
+  if (st.n_acc + st.n_sub > 0 && until > st.points_from) st.points_disturbed = true;
+}
+
 /// Solve when enough points are in (the double part, IEEE arithmetic; the
-/// pipeline runs it in a block with no crossing analysis, so the two costs
-/// do not add up in one block). Returns true when a solve was attempted.
+/// pipeline runs it in a frame with no crossing analysis, so the two costs
+/// do not add up in one frame, once the verdicts on the points are final).
+/// Disturbed points (frontend_note_disturbance()) give their verdicts
+/// (a lost channel, no ellipse: the correction withdrawn) but no new
+/// correction while one fitted on clean points is in force, for at most
+/// kMaxDiscards solves in a row (a lasting change is then what there is).
+/// Returns true when a solve was attempted.
 bool frontend_solve(FrontEndState& st);
 
 /// Corrected sin psi and cos psi of one sample, q30. Scaling: (x * 256 - off)

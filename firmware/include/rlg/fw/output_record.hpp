@@ -25,6 +25,9 @@ struct OutputRecord {
   counts_q24 g_q24;           ///< G = X - a Y - b Z (eq. 6), counts Q.24; = X without a calibration
   std::uint32_t status;       ///< status_bits
   std::uint32_t crossings;    ///< crossings analysed in the period
+
+  /// Every field equal: the one record equality.
+  friend bool operator==(const OutputRecord&, const OutputRecord&) = default;
 };
 
 /// Receives records; called from pipeline_process() (it must not allocate
@@ -38,11 +41,17 @@ struct RecordSink {
 };
 
 /// Status bits and crossing counts of the output periods not yet recorded,
-/// in a ring of kSlots periods (index = period number mod kSlots). The sync
-/// stage lags the samples by a few half periods, far less than kSlots
-/// periods (an output period is >= 1 ms, 16 of them >= 16 ms).
+/// in a ring of kSlots periods (index = period number mod kSlots), and the
+/// output instants held until their periods' verdicts are final.
+///
+/// A record leaves once every verdict on its period is in: a span verdict
+/// of the signal monitor covers the two spans before it, so an output
+/// instant waits until the stream is `hold_samples` past it (record_hold()).
+/// validate() keeps the periods in flight (the sync stage's lag plus the
+/// hold) within kSlots, and the held instants within kHeld.
 struct RecordStatusState {
-  static constexpr std::uint32_t kSlots = 16;
+  static constexpr std::uint32_t kSlots = 64;
+  static constexpr std::uint32_t kHeld = 32;
   std::uint32_t status[kSlots];
   std::uint32_t crossings[kSlots];
   std::uint32_t period_samples;  ///< samples per output period
@@ -54,9 +63,13 @@ struct RecordStatusState {
   std::uint64_t gap_from[kGaps];
   std::uint64_t gap_until[kGaps];
   std::uint32_t gaps;            ///< ranges in use
+  std::uint64_t hold_samples;    ///< how far the stream must be past an instant before its record leaves
+  SyncOutput held[kHeld];        ///< output instants waiting, oldest at held_head
+  std::uint32_t held_head;
+  std::uint32_t held_count;
 };
 
-void record_status_init(RecordStatusState& st, std::uint32_t period_samples);
+void record_status_init(RecordStatusState& st, std::uint32_t period_samples, std::uint64_t hold_samples);
 
 /// Samples [from, until) are missing (the stream resumes at `until`): every
 /// period that meets [from, until] gets status_bits::kSampleGap when its
@@ -69,6 +82,12 @@ inline void record_flag(RecordStatusState& st, std::uint64_t sample, std::uint32
   if (bits == 0) return;
   st.status[(sample / st.period_samples) % RecordStatusState::kSlots] |= bits;
 }
+
+/// Raise `bits` in every period that meets stream samples [from, until)
+/// (until > from; a condition that spans a period boundary flags both
+/// periods). The ranges the pipeline charges are a frame or a few spans
+/// long, far fewer periods than the ring holds.
+void record_flag_range(RecordStatusState& st, std::uint64_t from, std::uint64_t until, std::uint32_t bits);
 
 /// Count a crossing whose zero-rate instant is stream sample `sample`.
 inline void record_count_crossing(RecordStatusState& st, std::uint64_t sample) {
@@ -87,5 +106,45 @@ void record_take(RecordStatusState& st, std::uint64_t end_sample, std::uint32_t&
 /// stay). The period's slot is taken in every case; false for the base
 /// instant, which makes no record.
 bool record_make(RecordStatusState& st, const SyncOutput& o, std::uint32_t sequence, OutputRecord& r);
+
+/// Hold output instant `o` (the stream is at sample `n`), then hand every
+/// held instant whose verdicts are final (instant + hold_samples <= n) to
+/// `make`, oldest first. Instants come in order, so the ones a burst
+/// completes long after their time (a gap, a fallback) pass at once; at
+/// most hold_samples / period + 1 wait.
+template <typename F>
+void record_hold(RecordStatusState& st, const SyncOutput& o, std::uint64_t n, F&& make);
+
+/// Hand every held instant whose verdicts are final at stream sample `n`
+/// to `make`, oldest first.
+template <typename F>
+void record_release(RecordStatusState& st, std::uint64_t n, F&& make);
+
+// --- implementation -------------------------------------------------------
+
+template <typename F>
+void record_release(RecordStatusState& st, std::uint64_t n, F&& make) {
+  while (st.held_count > 0 && st.held[st.held_head].instant + st.hold_samples <= n) {
+    const SyncOutput o = st.held[st.held_head];
+    st.held_head = (st.held_head + 1) % RecordStatusState::kHeld;
+    --st.held_count;
+    make(o);
+  }
+}
+
+template <typename F>
+void record_hold(RecordStatusState& st, const SyncOutput& o, std::uint64_t n, F&& make) {
+  if (st.held_count == RecordStatusState::kHeld) {
+    // Cannot happen for a configuration validate() took; the oldest goes
+    // out as it is rather than being lost.
+    const SyncOutput old = st.held[st.held_head];
+    st.held_head = (st.held_head + 1) % RecordStatusState::kHeld;
+    --st.held_count;
+    make(old);
+  }
+  st.held[(st.held_head + st.held_count) % RecordStatusState::kHeld] = o;
+  ++st.held_count;
+  record_release(st, n, make);
+}
 
 }  // namespace rlg::fw

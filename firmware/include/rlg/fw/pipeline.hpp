@@ -29,6 +29,7 @@
 #include "rlg/fw/compensation.hpp"
 #include "rlg/fw/crossing_detect.hpp"
 #include "rlg/fw/crossing_error.hpp"
+#include "rlg/fw/disturbance.hpp"
 #include "rlg/fw/frontend_filter.hpp"
 #include "rlg/fw/orientation_check.hpp"
 #include "rlg/fw/output_record.hpp"
@@ -67,6 +68,10 @@ struct PipelineState {
   RecordStatusState records;            ///< stage 7
   CalibrationEstimatorState estimator;  ///< eqs. 7-8 on the device
   CompensationConfig compensation;      ///< eq. 6 in force: from the configuration, or the estimator
+  DisturbanceState disturbance;         ///< the samples lately disturbed (recovery)
+  bool bridge_rejected;                 ///< a crossing was rejected: the next sync sample bridges its gap
+  bool analysed_last_frame;             ///< the frame before analysed a crossing (the front end's solve avoids it)
+  std::uint32_t solve_waited;           ///< frames the front end's due solve has waited for a frame pair without analyses
   std::uint64_t n_next;                 ///< index of the next sample expected
   std::uint32_t sequence;               ///< the next record's number
 

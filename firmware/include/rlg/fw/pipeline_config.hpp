@@ -54,9 +54,14 @@ struct DerivedConfig {
   /// half periods, the boxcar's lag of (M + 1) half periods, two window
   /// widths and a block.
   std::uint64_t fallback_lag_samples;
+  /// How long a record waits past its end for the verdicts on its period:
+  /// two signal-monitor spans (output_record.hpp, record_hold()).
+  std::uint64_t verdict_lag_samples;
 };
 
-/// Check every field; on success fill `out`.
+/// Check every field; on success fill `out` (on
+/// OutputRateTooFastForDither too, so that a tool can say what rate would
+/// do).
 Status validate(const PipelineConfig& cfg, DerivedConfig& out);
 
 /// Whole milli-Hz (1/1000 Hz) from Hz, rounded to nearest: the one

@@ -13,6 +13,16 @@ inline constexpr std::uint32_t kMaxBlockSamples = 1024;  ///< sample pairs per p
 inline constexpr std::uint32_t kRingSamples = 4096;      ///< history kept for crossing windows (power of 2)
 inline constexpr std::uint32_t kRingMask = kRingSamples - 1;
 static_assert((kRingSamples & kRingMask) == 0, "the ring length must be a power of 2");
+/// The pipeline's unit of block-level work: the stream's samples fall into
+/// frames [k F, (k + 1) F), and the work that judges many samples at once
+/// (the signal monitor's spans, the front end's solves, the crossing
+/// analyses, the watchdog, the output instants) runs at the end of each
+/// frame, whatever blocks the ADC delivered them in. The same samples then
+/// give the same records, status words included, for any block partition.
+/// 512: the STM32H7 port's DMA block, half the host's.
+inline constexpr std::uint32_t kFrameSamples = 512;
+static_assert((kMaxBlockSamples & (kMaxBlockSamples - 1)) == 0 && kMaxBlockSamples % kFrameSamples == 0 && kFrameSamples % 4 == 0,
+              "frames tile the longest block (a power of 2); the trigger's every-4th samples stay on the frame grid");
 
 /// One history entry: the raw codes and the low 32 bits of the x4 count.
 /// 8 bytes, little-endian layout (ch1 in the low half of the first word): the

@@ -23,6 +23,7 @@ enum class [[nodiscard]] Status : std::uint8_t {
   CompensationOutOfRange,    ///< |a| or |b| of eq. 6 too large for the fixed-point product
   TooManySinks,              ///< more record or crossing sinks attached than the pipeline has slots for
   NoSink,                    ///< a sink without a function
+  OutputRateTooFastForDither,///< more output periods in flight (an instant waits for its turnarounds and verdicts) than the firmware keeps
 };
 
 const char* status_text(Status s);
@@ -44,6 +45,11 @@ inline constexpr std::uint32_t kEstimating = 1U << 10;       ///< on-device esti
 inline constexpr std::uint32_t kNoValidSignal = 1U << 11;    ///< the photodiodes do not carry a quadrature pair (noise, one channel dead or at a rail): no crossings claimed
 inline constexpr std::uint32_t kOrientationReversed = 1U << 12;  ///< the lock-in signature mirrors the calibration in force: a swapped or inverted channel
 inline constexpr std::uint32_t kDitherFrequencyOff = 1U << 13;   ///< the measured dither frequency is more than 5 % from the nominal one
+inline constexpr std::uint32_t kDynamicLockin = 1U << 14;        ///< the beat phase locked to the dither: the output no longer follows the input
+// Bit 15 is the CAN layer's (can_protocol.hpp: kStatusCanSaturated, a field saturated on the bus).
+inline constexpr std::uint32_t kCalibrationMismatch = 1U << 16;  ///< the calibration in force does not fit the gyro (G still correlated with Y, Z)
+inline constexpr std::uint32_t kSettling = 1U << 17;             ///< an estimate is still converging, after start-up or a disturbance
+inline constexpr std::uint32_t kCanRecordsDropped = 1U << 18;    ///< the CAN node's queue dropped records before this one (set by the node)
 }  // namespace status_bits
 
 }  // namespace rlg::fw

@@ -110,6 +110,14 @@ inline void updown_counter_block(UpDownCounterState& st, CounterThresholds thr, 
 void updown_counter_block_ref(UpDownCounterState& st, CounterThresholds thr, const std::int16_t* in,
                               std::uint32_t pairs, std::uint64_t first, RingEntry* ring, ChannelRange& range);
 
+/// The rare path after a piece of samples raised the skip count: the first
+/// and last of stream samples [first, first + pairs) (their ring entries)
+/// where the sign code jumped two quadrants, against `thr` and the code
+/// `prev_code` of the sample before (`first_skip` > `last_skip` when none).
+/// Plain loop: it runs only on a piece that skipped.
+void updown_counter_find_skips(const RingEntry* ring, std::uint64_t first, std::uint32_t pairs, CounterThresholds thr,
+                               std::uint32_t prev_code, std::uint64_t& first_skip, std::uint64_t& last_skip);
+
 // --- implementation (inline: once per block; the per-sample loop,
 // detail::count_run(), is in updown_counter.cpp) ------------------------------
 
