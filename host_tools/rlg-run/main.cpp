@@ -108,7 +108,7 @@ int refuse_dither_frequency(const rlg::fw::PipelineState& st, double fs, double 
 
 template <typename Source>
 int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quiet, const std::string& what,
-        bool refuse_wrong_dither = false, double dither_hz = 0) {
+        std::uint32_t block_pairs, bool refuse_wrong_dither = false, double dither_hz = 0) {
   auto st = std::make_unique<rlg::fw::PipelineState>();  // once, at start-up
   const rlg::fw::Status status = rlg::fw::pipeline_init(*st, cfg, rlg::fw::RecordSink{write_record, &out});
   if (status != rlg::fw::Status::Ok) {
@@ -120,7 +120,7 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
     fmt::print(stderr, "rlg-run: cannot attach the crossings output\n");
     return 1;
   }
-  std::vector<std::int16_t> buf(2 * rlg::fw::kMaxBlockSamples);
+  std::vector<std::int16_t> buf(2 * std::size_t{block_pairs});  // each read delivers at most this many pairs
   const auto t0 = std::chrono::steady_clock::now();
   rlg::host::Progress progress("rlg-run", !quiet);
   const std::int64_t total = src.total_pairs();
@@ -178,6 +178,7 @@ int main(int argc, char** argv) {
   std::string capture, raw, simulate;
   std::vector<std::string> overrides;
   double fs = 0, full_scale = 1.0, duration = 0, dither_hz = 0, output_rate = 1.0;
+  std::uint32_t block_pairs = rlg::fw::kMaxBlockSamples;
   int bits = 0, boxcar = 1, window = 0;
   std::string out = "records.csv", crossings_out, sync = "turnaround", calibration;
   bool no_interp = false, quiet = false;
@@ -211,6 +212,11 @@ int main(int argc, char** argv) {
                  "on-device estimation of a and b over a sliding window of this many records (e.g. 600 at 1 Hz)");
   app.add_option("--estimate-slices", estimate_slices, "the window slides in this many steps [1, 16]")->capture_default_str();
   app.add_flag("--no-interpolation", no_interp, "counter only (quarter-fringe counts), no sub-count interpolation");
+  app.add_option("--block-pairs", block_pairs,
+                 "sample pairs per ADC block handed to the firmware, as a board reads them (512 on the STM32H7, "
+                 "1024 on the Linux board); the records are the same for any block size")
+      ->check(CLI::Range(1U, rlg::fw::kMaxBlockSamples))
+      ->capture_default_str();
   app.add_option("-o,--out", out, "records CSV")->capture_default_str();
   app.add_option("--crossings", crossings_out, "also write every analysed crossing to this CSV");
   std::string candump_out;
@@ -294,9 +300,9 @@ int main(int argc, char** argv) {
     // dither that measures more than 5 % off refuses the run. (A sidecar's
     // and a scenario's come with the samples; their records are flagged.)
     const bool user_rates = !raw.empty();
-    const int rc = simulation ? run(*simulation, cfg, outs, quiet, what)
-                   : stream   ? run(*stream, cfg, outs, quiet, what, user_rates, dither_hz)
-                              : run(*replay, cfg, outs, quiet, what, user_rates, dither_hz);
+    const int rc = simulation ? run(*simulation, cfg, outs, quiet, what, block_pairs)
+                   : stream   ? run(*stream, cfg, outs, quiet, what, block_pairs, user_rates, dither_hz)
+                              : run(*replay, cfg, outs, quiet, what, block_pairs, user_rates, dither_hz);
     if (rc != 0 && rc != rlg::host::kInterruptedExit) return rc;
     if (stream && rc == 0) fmt::print(stderr, "rlg-run: {}\n", stream->end_report(outs.last_end_sample, outs.records->count()));
     outs.records->commit();

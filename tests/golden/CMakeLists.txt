@@ -46,6 +46,17 @@ foreach(c ${RLG_GOLDEN_CASES})
                    --golden ${golden}/${c} -- ${run_${c}})
   set_tests_properties(golden.runner.${c} golden.rlg_run.${c} PROPERTIES FIXTURES_REQUIRED golden_capture_${c})
 endforeach()
+# The same records whatever blocks the ADC delivers: rlg-run --block-pairs
+# as the STM32H7 (512) reads, and a length that tiles nothing (7), on the
+# paper and the clipped capture (whose bits are charged at their samples).
+foreach(c paper adc_clip)
+  foreach(b 7 512)
+    add_test(NAME golden.rlg_run.${c}_blocks_${b}
+             COMMAND ${check} rlg-run --rlg-run $<TARGET_FILE:rlg-run> --capture ${out}/${c}/capture.json
+                     --golden ${golden}/${c} --work ${out}/${c}_blocks_${b} -- ${run_${c}} --block-pairs ${b})
+    set_tests_properties(golden.rlg_run.${c}_blocks_${b} PROPERTIES FIXTURES_REQUIRED golden_capture_${c})
+  endforeach()
+endforeach()
 # On-device estimation and eq. 6 in the firmware: a and b solved from the
 # first 100 records (4 slices), G compensated from then on.
 add_test(NAME golden.rlg_run.paper_estimate
