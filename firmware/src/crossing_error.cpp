@@ -92,8 +92,19 @@ bool crossing_error_init(CrossingTables& tb, std::uint32_t half_width, std::uint
 }
 
 std::int64_t anchored_phase_q32(std::int64_t count_x4, std::uint32_t bam) {
-  // Middle of the counted quadrant: (count + 1/2) / 4 fringes = (2 count + 1) 2^29 in Q.32.
-  const std::int64_t target = (2 * count_x4 + 1) * (std::int64_t{1} << 29);
+  // The count of the fine phase's own quadrant nearest the counted one (-1
+  // to +2 from it). Threshold jitter puts them a quadrant apart near a
+  // boundary, which the rounding below absorbs either way; but after a
+  // two-quadrant jump (which the counter counts as nothing) or a restart the
+  // count is two quadrants off its samples' phase, and anchoring on the
+  // middle of the counted quadrant, half a fringe from the fine phase, would
+  // leave the fringe to the noise. Anchored on +2, the phase keeps a fixed
+  // offset from the count (flagged where it arose: counter_skip,
+  // sample_gap), and the increments after it are right.
+  const std::uint32_t d = ((bam >> 30) - static_cast<std::uint32_t>(count_x4)) & 3U;
+  const std::int64_t count = count_x4 + (d == 3 ? -1 : static_cast<std::int64_t>(d));
+  // Middle of that quadrant: (count + 1/2) / 4 fringes = (2 count + 1) 2^29 in Q.32.
+  const std::int64_t target = (2 * count + 1) * (std::int64_t{1} << 29);
   const std::int64_t diff = target - static_cast<std::int64_t>(bam);
   const std::int64_t turns = (diff + (std::int64_t{1} << 31)) >> 32;
   return static_cast<std::int64_t>(bam) + turns * (std::int64_t{1} << 32);

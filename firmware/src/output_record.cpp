@@ -61,7 +61,7 @@ bool record_make(RecordStatusState& st, const SyncOutput& o, std::uint32_t seque
   record_take(st, o.instant, status, crossings);
   if (o.first) return false;
   if (o.from_counter) status |= status_bits::kNoTurnaroundSync;
-  if (o.near_disturbance) status |= status_bits::kSettling;
+  if (o.settling) status |= status_bits::kSettling;
   r = OutputRecord{sequence, o.instant, o.x_q24, o.y_q16, o.z_q16, o.x_q24, status, crossings};
   if ((status & status_bits::kNoValidSignal) != 0) {
     // No interferometer signal in the period: whatever the crossing analysis

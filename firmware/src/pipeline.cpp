@@ -74,7 +74,18 @@ void step_analyse(PipelineState& st, const PendingWindow& p) {
     return;
   }
   const std::uint64_t R = st.d.window_reach;
-  const bool near = st.bridge_rejected || disturbance_meets(st.disturbance, p.centre - R, p.centre + R + 1);
+  bool near = disturbance_meets(st.disturbance, p.centre - R, p.centre + R + 1);
+  const std::int64_t abs_dd = r.dd_q48 < 0 ? -r.dd_q48 : r.dd_q48;
+  if (dither_amplitude_low(st.detect, abs_dd, !near)) {
+    // The dither ringing down or building up: the window's samples are no
+    // harmonic dither of the amplitude the estimates know.
+    charge(st, p.centre - R, p.centre + R + 1, status_bits::kDitherStopped);
+    near = true;
+  }
+  // Settling: the estimates it rests on converge over kSettleTurnarounds
+  // clean turnarounds after start-up or a restart.
+  const bool settling = near || st.bridge_rejected || st.settled_turnarounds < PipelineState::kSettleTurnarounds;
+  if (!near && st.settled_turnarounds < PipelineState::kSettleTurnarounds) ++st.settled_turnarounds;
   st.bridge_rejected = false;
   deliver_crossing(st, r);
   const samples_q16 acc1_before = st.acc.acc1_q16;
@@ -86,18 +97,18 @@ void step_analyse(PipelineState& st, const PendingWindow& p) {
     // The dither-free phase is the fit's linear part at the centre sample: the sync sample's instant.
     SyncSample s = sync_turnaround_sample(static_cast<samples_q16>(r.centre << 16), r.dither_free_q32, acc1_before,
                                           acc2_before, r.p1_q16, r.p2_q16);
-    s.near_disturbance = near;
+    s.settling = settling;
     sync_add(st.sync, s, out);
   } else if (st.detect.t0_count > 0) {
     const std::uint64_t n = sync_midway_sample(st.detect.last_t0_q16, r.t0_q16);
     if (n + kRingSamples > st.n_next) {
       sync_add(st.sync,
-               SyncSample{static_cast<samples_q16>(n << 16), counter_phase(st, n), acc1_before, acc2_before, near},
+               SyncSample{static_cast<samples_q16>(n << 16), counter_phase(st, n), acc1_before, acc2_before, settling},
                out);
     }
   }
   dither_timing_update(st.detect, r.t0_q16, !near);
-  st.detect.last_dd_q48 = r.dd_q48 < 0 ? -r.dd_q48 : r.dd_q48;
+  st.detect.last_dd_q48 = abs_dd;
 }
 
 /// Stage 1 and the analyses: the windows whose samples are in teach the
@@ -159,6 +170,11 @@ void step_frame(PipelineState& st, std::uint64_t frame_start) {
   if (!st.fe.corr.valid) bits |= status_bits::kFrontEndNotReady;
   bits |= turnaround_watchdog(st.detect, n, st.counter.count_x4, st.fe.corr.valid);
   charge(st, frame_start, n, bits);
+  // No correction or no turnarounds: what the turnarounds' estimates knew
+  // must settle again once they come back.
+  if (!st.fe.corr.valid || (bits & (status_bits::kDitherStopped | status_bits::kAboveDitherBias)) != 0) {
+    st.settled_turnarounds = 0;
+  }
 
   // Stage 6's fallback: the raw counter at the frame's output instants, and
   // the instants no turnaround completed in time.
@@ -221,6 +237,7 @@ bool step_block_boundary(PipelineState& st, const std::int16_t*& in, std::uint32
   note_disturbance(st, st.n_next, first + 1);
   st.counter.primed = false;
   crossing_detect_drop_pending(st.detect);
+  st.settled_turnarounds = 0;
   return true;
 }
 
@@ -245,6 +262,7 @@ Status pipeline_reset(PipelineState& st, const PipelineConfig& cfg) {
   st.bridge_rejected = false;
   st.analysed_last_frame = false;
   st.solve_waited = 0;
+  st.settled_turnarounds = 0;
   estimator_init(st.estimator, cfg.estimator);
   orientation_init(st.orientation, cfg.compensation, cfg.output_rate_millihz);
   st.compensation = cfg.compensation;

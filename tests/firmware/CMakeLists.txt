@@ -24,6 +24,7 @@ rlg_fw_test(test_can_node rlg::sim rlg_hal_sim)
 rlg_fw_test(test_plausibility rlg::sim rlg_hal_sim rlg_hal_replay)
 rlg_fw_test(test_orientation_check)
 rlg_fw_test(test_block_invariance rlg::sim rlg_hal_sim)
+rlg_fw_test(test_recovery rlg::sim rlg_hal_sim)
 
 # The measuring instrument of issue 11 (turnaround estimates and G's error
 # against the truth): a program, not part of ctest. See tests/firmware/study/.

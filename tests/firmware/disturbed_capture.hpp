@@ -19,6 +19,7 @@
 #include "rlg/fw/pipeline.hpp"
 #include "rlg/sim/scenario.hpp"
 #include "rlg/sim/simulator.hpp"
+#include "rlg/sim/validation.hpp"
 
 namespace rlg::test {
 
@@ -43,11 +44,15 @@ struct DisturbedCapture {
   int bits = 14;
 };
 
-/// The scenario's samples (its seed: the same bytes every time).
-inline std::vector<std::int16_t> simulate(const sim::Scenario& s) {
+/// The scenario's samples (its seed: the same bytes every time), and its
+/// truth periods into `truth` when given.
+inline std::vector<std::int16_t> simulate(const sim::Scenario& s, std::vector<sim::PeriodTruth>* truth = nullptr) {
   sim::Simulator simulator(s);
+  sim::TruthCollector collector;
+  if (truth != nullptr) simulator.set_truth_sink(&collector);
   std::vector<std::int16_t> all(static_cast<std::size_t>(2 * simulator.total_samples()));
   simulator.generate(all);
+  if (truth != nullptr) *truth = std::move(collector.periods);
   return all;
 }
 

@@ -37,6 +37,21 @@ inline fw::PipelineConfig config_for(const sim::Scenario& s, double output_rate_
   return c;
 }
 
+/// The calibration the simulator's truth implies: the per-cycle error in rad
+/// is (a Y + b Z) / fs with a = W_L sin(beta + pi/4), b = W_L cos(beta +
+/// pi/4) (README, rlg-run); in counts (2/pi counts per rad) per sample unit.
+inline fw::CompensationConfig truth_calibration(const sim::Scenario& s) {
+  constexpr double kPi = 3.14159265358979323846;
+  const double wl = sim::derive(s).lockin_beat_rad_per_s;
+  const double beta = s.offset_angle_deg * kPi / 180.0;
+  const double k = 2.0 / kPi * wl / s.sample_rate_hz;
+  fw::CompensationConfig c;
+  c.a_q40 = std::llround(k * std::sin(beta + kPi / 4) * 1099511627776.0);
+  c.b_q40 = std::llround(k * std::cos(beta + kPi / 4) * 1099511627776.0);
+  c.enabled = true;
+  return c;
+}
+
 inline HarnessResult run_firmware(const sim::Scenario& s, const fw::PipelineConfig& cfg) {
   HarnessResult h;
   hal::SimAdcSource src(s);

@@ -221,3 +221,37 @@ TEST(CrossingError, KernelEqualsTheReferenceBitForBit) {
   EXPECT_EQ(compared, 10 * 24 * 3);
   EXPECT_GT(valid, compared / 4);
 }
+
+// The fine phase anchored on the count: in its own quadrant, the turn
+// nearest the counted one, whatever the count's quadrant; a count two
+// quadrants off (a counter skip counted as nothing) anchors two up, so a
+// run of samples keeps one fixed offset and its phase steps are the fine
+// phase's (the fringe is never left to the noise).
+TEST(CrossingError, TheFinePhaseAnchorsOnItsOwnQuadrantNearestTheCount) {
+  for (const std::int64_t count : {-9LL, -1LL, 0LL, 5LL, 1'000'003LL}) {
+    for (std::uint32_t q = 0; q < 4; ++q) {
+      for (const std::uint32_t within : {1U << 20, 1U << 29, (1U << 30) - (1U << 20)}) {
+        const std::uint32_t bam = (q << 30) + within;
+        const std::int64_t phase = anchored_phase_q32(count, bam);
+        EXPECT_EQ(static_cast<std::uint32_t>(phase), bam);  // the fine phase itself, mod a fringe
+        const std::int64_t quadrant = phase >> 30;          // floor, in counts
+        const std::int64_t d = quadrant - count;
+        EXPECT_GE(d, -1) << count << " " << q;
+        EXPECT_LE(d, 2) << count << " " << q;
+        EXPECT_EQ(static_cast<std::uint32_t>(quadrant) & 3U, q);
+      }
+    }
+  }
+  // A count two quadrants behind its samples, with the fine phase drifting
+  // across a quadrant boundary and back: every step of the anchored phase is
+  // the fine phase's step.
+  const std::int64_t count = 40;  // quadrant 0, the samples in quadrant 2
+  std::int64_t last = anchored_phase_q32(count, 2U << 30);
+  for (int k = 1; k < 200; ++k) {
+    const std::uint32_t bam = (2U << 30) + static_cast<std::uint32_t>((k % 50 - 25) * (1 << 24));
+    const std::int64_t phase = anchored_phase_q32(count + (k % 50 > 25 ? 1 : 0), bam);
+    const std::int64_t step = phase - last;
+    EXPECT_LT(step < 0 ? -step : step, std::int64_t{1} << 31) << k;  // never a fringe jump
+    last = phase;
+  }
+}

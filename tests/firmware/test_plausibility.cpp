@@ -347,19 +347,7 @@ TEST(Plausibility, NoiseIsNotCalledAWrongDitherFrequency) {
 
 namespace {
 
-/// The calibration the simulator's truth implies: the per-cycle error in rad
-/// is (a Y + b Z) / fs with a = W_L sin(beta + pi/4), b = W_L cos(beta +
-/// pi/4) (README, rlg-run); in counts (2/pi counts per rad) per sample unit.
-fw::CompensationConfig truth_calibration(const sim::Scenario& s) {
-  const double wl = sim::derive(s).lockin_beat_rad_per_s;
-  const double beta = s.offset_angle_deg * M_PI / 180.0;
-  const double k = 2.0 / M_PI * wl / s.sample_rate_hz;
-  fw::CompensationConfig c;
-  c.a_q40 = std::llround(k * std::sin(beta + M_PI / 4) * 1099511627776.0);
-  c.b_q40 = std::llround(k * std::cos(beta + M_PI / 4) * 1099511627776.0);
-  c.enabled = true;
-  return c;
-}
+using test::truth_calibration;
 
 double correlation(const std::vector<double>& a, const std::vector<double>& b) {
   double ma = 0, mb = 0;

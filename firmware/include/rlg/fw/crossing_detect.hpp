@@ -80,6 +80,11 @@ struct CrossingDetectState {
   std::uint32_t half_period_updates = 0;///< IIR updates so far (the gear; saturates at 2^16)
   samples_q16 turn_offset_q16 = 0;      ///< the turnarounds' offset from the dither extremes (IIR), samples Q.16
   std::int64_t last_dd_q48 = 0;         ///< |phi''| of the last analysed turnaround, fringes / sample^2 Q.48 (the unwrap's prediction)
+  // The dither amplitude from the turnarounds' |phi''| (harmonic dither:
+  // K A w_d^2): a running mean of clean turnarounds', gear-shifted like the
+  // half period down to 1/1024.
+  std::int64_t dd_mean_q48 = 0;         ///< running mean of |phi''|, Q.48
+  std::uint32_t dd_updates = 0;         ///< its updates so far (the gear; saturates at 2^16)
   std::uint32_t half_period_nominal = 0;///< fs / (2 f_d), samples
   // Dither frequency check, on the trigger's extremes (low 32 bits of the
   // sample index: whole periods are far shorter than 2^32 samples).
@@ -160,6 +165,15 @@ inline void crossing_detect_drop_pending(CrossingDetectState& st) { st.n_pending
 /// them, so nothing needs to converge again after a disturbance.
 inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16, bool learn = true);
 
+/// The dither amplitude check on an analysed turnaround's |phi''|
+/// (`abs_dd_q48`): true when it is under half the running mean of clean
+/// turnarounds' (the dither ringing down as it stops, or building up
+/// again; noise injection moves it by a few percent, an input at 87 % of
+/// the bias by half). A low one, or one without `learn` (its window met
+/// disturbed samples), does not move the mean; before 16 clean turnarounds
+/// there is no mean to judge by and nothing is low.
+inline bool dither_amplitude_low(CrossingDetectState& st, std::int64_t abs_dd_q48, bool learn);
+
 /// The turnaround watchdog at the end of a block that ends before sample
 /// `n`, with the count `count_now`: no firing for four nominal half periods
 /// means the dither stopped (status_bits::kDitherStopped) or, when the
@@ -208,6 +222,18 @@ inline void dither_timing_update(CrossingDetectState& st, samples_q16 t0_q16, bo
   st.last_t0_q16 = t0_q16;
   st.t0_count = st.t0_count < 2 ? st.t0_count + 1 : 2;
   st.clean_t0s = learn ? (clean < 2 ? clean + 1 : 2) : 0;
+}
+
+inline bool dither_amplitude_low(CrossingDetectState& st, std::int64_t abs_dd_q48, bool learn) {
+  const bool judged = st.dd_updates >= 16;
+  const bool low = judged && abs_dd_q48 < st.dd_mean_q48 / 2;
+  if (!learn || low) return low;
+  const std::uint32_t m = st.dd_updates + 1;
+  int k = 0;
+  while (k < 10 && (2U << k) <= m) ++k;
+  st.dd_mean_q48 = k == 0 ? abs_dd_q48 : st.dd_mean_q48 + ((abs_dd_q48 - st.dd_mean_q48) >> k);
+  if (st.dd_updates < (1U << 16)) ++st.dd_updates;
+  return false;
 }
 
 inline std::uint32_t turnaround_watchdog(const CrossingDetectState& st, std::uint64_t n, std::int64_t count_now,

@@ -169,7 +169,9 @@ counts_q24 sample_phase_q24(const RingEntry* ring, std::uint64_t n, std::int64_t
                             const FrontEndCorrection& corr, bool interpolation);
 
 /// Absolute phase of one sample in fringes Q.32, anchored on its x4 count:
-/// the turn that puts the fine phase nearest the counted quadrant's middle.
+/// the turn that puts the fine phase in its own quadrant nearest the
+/// counted one (a count two quadrants off, after a counter skip or a
+/// restart, anchors two quadrants up).
 std::int64_t anchored_phase_q32(std::int64_t count_x4, std::uint32_t bam);
 
 }  // namespace rlg::fw

@@ -70,6 +70,12 @@ struct PipelineState {
   CompensationConfig compensation;      ///< eq. 6 in force: from the configuration, or the estimator
   DisturbanceState disturbance;         ///< the samples lately disturbed (recovery)
   bool bridge_rejected;                 ///< a crossing was rejected: the next sync sample bridges its gap
+  /// Clean turnarounds analysed since start-up or a restart (no correction,
+  /// no turnarounds, a gap), up to kSettleTurnarounds: fewer, and the sync
+  /// samples are settling (the turnaround offset's IIR, the unwrap's
+  /// prediction, the interpolation's first brackets).
+  static constexpr std::uint32_t kSettleTurnarounds = 16;
+  std::uint32_t settled_turnarounds;
   bool analysed_last_frame;             ///< the frame before analysed a crossing (the front end's solve avoids it)
   std::uint32_t solve_waited;           ///< frames the front end's due solve has waited for a frame pair without analyses
   std::uint64_t n_next;                 ///< index of the next sample expected

@@ -35,7 +35,7 @@ struct SyncSample {
   counts_q24 x_q24;   ///< dither-free angle, counts Q.24
   samples_q16 y_q16;  ///< acc1 there
   samples_q16 z_q16;  ///< acc2 there
-  bool near_disturbance = false;  ///< its crossing's window met disturbed samples (or it bridges a rejected one)
+  bool settling = false;  ///< not to be trusted yet: its crossing's window met disturbed samples, it bridges a rejected one, or the estimates it rests on are converging
 };
 
 /// The raw counter at an output instant (the fallback). The accumulators
@@ -53,7 +53,7 @@ struct SyncLowpassState {
   SyncSample box[kMaxBoxcar]{};        ///< the last M raw sync samples
   std::uint32_t box_len = 1, box_count = 0, box_head = 0;
   std::int64_t sum_t = 0, sum_x = 0, sum_y = 0, sum_z = 0;
-  std::uint32_t box_near = 0;          ///< samples in the boxcar near a disturbance
+  std::uint32_t box_settling = 0;      ///< settling samples in the boxcar
   SyncSample prev{};
   bool have_prev = false;
   std::uint64_t next_out = 0;          ///< sample index of the next output instant
@@ -61,7 +61,7 @@ struct SyncLowpassState {
   std::int64_t last_x = 0, last_y = 0, last_z = 0;
   bool have_last = false;              ///< the first instant only sets the base
   bool last_from_counter = false;      ///< the previous instant was a fallback
-  bool last_near = false;              ///< the previous instant rested on a sample near a disturbance
+  bool last_settling = false;          ///< the previous instant rested on a settling sample
   CounterSnapshot snaps[kSnapshots]{};
   std::uint32_t snap_head = 0, snap_count = 0;
   std::uint64_t next_instant = 0;      ///< sync_for_each_instant(): the first output instant not yet visited
@@ -74,7 +74,7 @@ struct SyncOutput {
   samples_q16 y_q16, z_q16;
   bool from_counter;                  ///< fallback: raw counter, no dither removal
   bool first;                         ///< base instant: no record
-  bool near_disturbance;              ///< this or the previous instant rests on a sync sample near a disturbance
+  bool settling;                      ///< this or the previous instant rests on a settling sync sample
 };
 
 /// The sync sample of a turnaround (SyncMethod::Turnaround): the dither-free
@@ -142,15 +142,14 @@ inline std::int64_t times_q30(std::int64_t d, std::int64_t f) {
   return (dh * f + ((dl * f) >> 16)) >> 14;
 }
 inline SyncOutput sync_emit(SyncLowpassState& st, std::uint64_t instant, std::int64_t x, std::int64_t y,
-                            std::int64_t z, bool from_counter, bool near = false) {
+                            std::int64_t z, bool from_counter, bool settling = false) {
   // The first synchronised record after a fallback spans the change of
   // method (raw to dither-free): flag it as a fallback too. An increment
-  // from or to a value that rests on a sample near a disturbance is near
-  // one as well.
+  // from or to a value that rests on a settling sample is settling too.
   const bool flagged = from_counter || st.last_from_counter;
-  SyncOutput o{instant, x - st.last_x, y - st.last_y, z - st.last_z, flagged, !st.have_last, near || st.last_near};
+  SyncOutput o{instant, x - st.last_x, y - st.last_y, z - st.last_z, flagged, !st.have_last, settling || st.last_settling};
   st.last_from_counter = from_counter;
-  st.last_near = near;
+  st.last_settling = settling;
   st.last_x = x;
   st.last_y = y;
   st.last_z = z;
@@ -185,7 +184,7 @@ void sync_expire(SyncLowpassState& st, std::uint64_t deadline, F&& out, bool res
     st.have_prev = false;
     st.box_count = 0;
     st.box_head = 0;
-    st.box_near = 0;
+    st.box_settling = 0;
     st.sum_t = st.sum_x = st.sum_y = st.sum_z = 0;
   }
   detail::sync_drop_old(st);
@@ -200,7 +199,7 @@ void sync_add(SyncLowpassState& st, const SyncSample& raw, F&& out) {
     st.sum_x -= old.x_q24;
     st.sum_y -= old.y_q16;
     st.sum_z -= old.z_q16;
-    st.box_near -= old.near_disturbance ? 1U : 0U;
+    st.box_settling -= old.settling ? 1U : 0U;
   } else {
     ++st.box_count;
   }
@@ -210,10 +209,10 @@ void sync_add(SyncLowpassState& st, const SyncSample& raw, F&& out) {
   st.sum_x += raw.x_q24;
   st.sum_y += raw.y_q16;
   st.sum_z += raw.z_q16;
-  st.box_near += raw.near_disturbance ? 1U : 0U;
+  st.box_settling += raw.settling ? 1U : 0U;
   if (st.box_count < st.box_len) return;
   const auto m = static_cast<std::int64_t>(st.box_len);
-  const SyncSample s{st.sum_t / m, st.sum_x / m, st.sum_y / m, st.sum_z / m, st.box_near > 0};
+  const SyncSample s{st.sum_t / m, st.sum_x / m, st.sum_y / m, st.sum_z / m, st.box_settling > 0};
   if (st.have_prev) {
     const std::int64_t ta = st.prev.t_q16;
     const std::int64_t tb = s.t_q16;
@@ -231,7 +230,7 @@ void sync_add(SyncLowpassState& st, const SyncSample& raw, F&& out) {
       const std::int64_t x = st.prev.x_q24 + detail::times_q30(s.x_q24 - st.prev.x_q24, f);
       const std::int64_t y = st.prev.y_q16 + detail::times_q30(s.y_q16 - st.prev.y_q16, f);
       const std::int64_t z = st.prev.z_q16 + detail::times_q30(s.z_q16 - st.prev.z_q16, f);
-      out(detail::sync_emit(st, st.next_out, x, y, z, false, st.prev.near_disturbance || s.near_disturbance));
+      out(detail::sync_emit(st, st.next_out, x, y, z, false, st.prev.settling || s.settling));
       detail::sync_drop_old(st);
     }
   }
