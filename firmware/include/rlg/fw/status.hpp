@@ -44,6 +44,11 @@ inline constexpr std::uint32_t kEstimating = 1U << 10;       ///< on-device esti
 inline constexpr std::uint32_t kNoValidSignal = 1U << 11;    ///< the photodiodes do not carry a quadrature pair (noise, one channel dead or at a rail): no crossings claimed
 inline constexpr std::uint32_t kOrientationReversed = 1U << 12;  ///< the lock-in signature mirrors the calibration in force: a swapped or inverted channel
 inline constexpr std::uint32_t kDitherFrequencyOff = 1U << 13;   ///< the measured dither frequency is more than 5 % from the nominal one
+inline constexpr std::uint32_t kDynamicLockin = 1U << 14;        ///< the beat phase locked to the dither: output frozen
+// bit 15 is the CAN layer's kStatusCanSaturated (rlg/fw/can_protocol.hpp): a field saturated on the bus
+inline constexpr std::uint32_t kCalibrationMismatch = 1U << 16;  ///< the calibration in force does not fit the gyro
+inline constexpr std::uint32_t kSettling = 1U << 17;             ///< an estimate is still converging after start-up or a disturbance
+inline constexpr std::uint32_t kCanRecordsDropped = 1U << 18;    ///< the node's queue dropped records before this one; set by the CAN node on the next record it sends
 }  // namespace status_bits
 
 }  // namespace rlg::fw
