@@ -77,6 +77,13 @@ std::int64_t unpack_int48(const std::uint8_t* p) { return get_signed(p, 6); }
 
 std::uint32_t pack_record(const OutputRecord& r, FrameFormat format, Frame* out) {
   const auto counter = static_cast<std::uint8_t>(r.sequence & 0xFFU);
+  bool sat = false;
+  std::uint64_t end = r.end_sample;
+  if (end > 0xFFFF'FFFF'FFFFULL) {
+    end = 0xFFFF'FFFF'FFFFULL;
+    sat = true;
+  }
+  const std::uint32_t crossings = r.crossings > 0xFFFFU ? 0xFFFFU : r.crossings;
   if (format == FrameFormat::Fd) {
     Frame f;
     f.id = kIdRecordFd;
@@ -86,18 +93,15 @@ std::uint32_t pack_record(const OutputRecord& r, FrameFormat format, Frame* out)
     put_le(f.data + 8, static_cast<std::uint64_t>(r.x_q24), 8);
     put_le(f.data + 16, static_cast<std::uint64_t>(r.y_q16), 8);
     put_le(f.data + 24, static_cast<std::uint64_t>(r.z_q16), 8);
-    bool sat = false;
-    const std::uint64_t end = r.end_sample > 0xFFFF'FFFF'FFFFULL ? (sat = true, 0xFFFF'FFFF'FFFFULL) : r.end_sample;
     put_le(f.data + 32, end, 6);
     put_le(f.data + 38, r.sequence, 4);
-    const std::uint32_t status = (r.status & 0x7FFFU) | (sat ? kStatusCanSaturated : 0U);
-    put_le(f.data + 42, status, 2);
-    put_le(f.data + 44, r.crossings > 0xFFFFU ? 0xFFFFU : r.crossings, 2);
+    put_le(f.data + 42, (r.status & ~kStatusCanSaturated) | (sat ? kStatusCanSaturated : 0U), 4);
+    put_le(f.data + 46, crossings, 2);
+    f.data[48] = kProtocolVersion;
     seal(f, counter);
     out[0] = f;
     return 1;
   }
-  bool sat = false;
   const std::int64_t values[4] = {r.g_q24, r.x_q24, r.y_q16, r.z_q16};
   const std::uint32_t ids[4] = {kIdG, kIdX, kIdY, kIdZ};
   for (int i = 0; i < 4; ++i) {
@@ -105,20 +109,17 @@ std::uint32_t pack_record(const OutputRecord& r, FrameFormat format, Frame* out)
     put_le(f.data, static_cast<std::uint64_t>(to_int48(values[i], sat)), 6);
     out[i] = f;
   }
-  std::uint64_t end = r.end_sample;
-  if (end > 0xFFFF'FFFF'FFFFULL) {
-    end = 0xFFFF'FFFF'FFFFULL;
-    sat = true;
-  }
   Frame info = classic(kIdRecordInfo);
-  const std::uint32_t status = (r.status & 0x7FFFU) | (sat ? kStatusCanSaturated : 0U);
-  put_le(info.data + 0, status, 2);
-  put_le(info.data + 2, r.crossings > 0xFFFFU ? 0xFFFFU : r.crossings, 2);
-  put_le(info.data + 4, (r.sequence >> 8) & 0xFFFFU, 2);
+  put_le(info.data + 0, (r.status & ~kStatusCanSaturated) | (sat ? kStatusCanSaturated : 0U), 4);
+  put_le(info.data + 4, crossings, 2);
   out[4] = info;
   Frame time = classic(kIdRecordTime);
   put_le(time.data, end, 6);
   out[5] = time;
+  Frame sequence = classic(kIdRecordSequence);
+  put_le(sequence.data, r.sequence >> 8, 3);
+  sequence.data[3] = kProtocolVersion;
+  out[6] = sequence;
   for (std::uint32_t i = 0; i < kRecordFramesClassic; ++i) seal(out[i], counter);
   return kRecordFramesClassic;
 }
@@ -126,7 +127,7 @@ std::uint32_t pack_record(const OutputRecord& r, FrameFormat format, Frame* out)
 FeedResult feed(RecordAssembler& a, const Frame& f, OutputRecord& out) {
   // Record frames are standard data frames: classic ones without, the FD one with the FD flag.
   const bool classic_record =
-      f.id >= kIdG && f.id <= kIdRecordTime && (f.flags & (kFlagEff | kFlagRtr | kFlagFd)) == 0;
+      f.id >= kIdG && f.id <= kIdRecordSequence && (f.flags & (kFlagEff | kFlagRtr | kFlagFd)) == 0;
   const bool fd_record = f.id == kIdRecordFd && (f.flags & (kFlagEff | kFlagRtr)) == 0 && (f.flags & kFlagFd) != 0;
   if (!classic_record && !fd_record) return FeedResult::NotRecord;
   if ((classic_record && f.len != 8) || (fd_record && f.len != kRecordFdLength)) return FeedResult::BadLength;
@@ -134,8 +135,15 @@ FeedResult feed(RecordAssembler& a, const Frame& f, OutputRecord& out) {
     ++a.crc_errors;
     return FeedResult::BadCrc;
   }
+  // A record of another version is refused whole, before any field is read as this version's.
+  auto refuse_version = [&](std::uint8_t version) {
+    ++a.unknown_version;
+    a.last_unknown_version = version;
+    return FeedResult::UnknownVersion;
+  };
   const std::uint8_t counter = f.data[f.len - 2];
   if (fd_record) {
+    if (f.data[48] != kProtocolVersion) return refuse_version(f.data[48]);
     out = OutputRecord{};
     out.g_q24 = get_signed(f.data + 0, 8);
     out.x_q24 = get_signed(f.data + 8, 8);
@@ -143,8 +151,8 @@ FeedResult feed(RecordAssembler& a, const Frame& f, OutputRecord& out) {
     out.z_q16 = get_signed(f.data + 24, 8);
     out.end_sample = get_le(f.data + 32, 6);
     out.sequence = static_cast<std::uint32_t>(get_le(f.data + 38, 4));
-    out.status = static_cast<std::uint32_t>(get_le(f.data + 42, 2));
-    out.crossings = static_cast<std::uint32_t>(get_le(f.data + 44, 2));
+    out.status = static_cast<std::uint32_t>(get_le(f.data + 42, 4));
+    out.crossings = static_cast<std::uint32_t>(get_le(f.data + 46, 2));
     return FeedResult::Complete;
   }
   if (!a.started || counter != a.counter) {
@@ -161,35 +169,28 @@ FeedResult feed(RecordAssembler& a, const Frame& f, OutputRecord& out) {
     case kIdX: a.partial.x_q24 = get_signed(f.data, 6); break;
     case kIdY: a.partial.y_q16 = get_signed(f.data, 6); break;
     case kIdZ: a.partial.z_q16 = get_signed(f.data, 6); break;
-    case kIdRecordInfo: {
-      a.partial.status = static_cast<std::uint32_t>(get_le(f.data, 2));
-      a.partial.crossings = static_cast<std::uint32_t>(get_le(f.data + 2, 2));
-      // 24-bit sequence from the counter and bits 8..23; bits 24..31 by unwrapping below.
-      a.partial.sequence = (static_cast<std::uint32_t>(get_le(f.data + 4, 2)) << 8) | counter;
+    case kIdRecordInfo:
+      a.partial.status = static_cast<std::uint32_t>(get_le(f.data, 4));
+      a.partial.crossings = static_cast<std::uint32_t>(get_le(f.data + 4, 2));
       break;
-    }
     case kIdRecordTime: a.partial.end_sample = get_le(f.data, 6); break;
+    case kIdRecordSequence:
+      a.partial.sequence = (static_cast<std::uint32_t>(get_le(f.data, 3)) << 8) | counter;
+      a.partial_version = f.data[3];
+      break;
     default: break;
   }
   if (a.have != (1U << kRecordFramesClassic) - 1U) return FeedResult::Pending;
-  out = a.partial;
-  // Unwrap: a 24-bit sequence far below the previous one has wrapped.
-  std::uint32_t full = (a.last_sequence_hi << 24) | out.sequence;
-  if (a.seen_sequence && full + 0x800000U < a.last_sequence) {
-    ++a.last_sequence_hi;
-    full += 0x1000000U;
-  }
-  out.sequence = full;
-  a.last_sequence = full;
-  a.seen_sequence = true;
   a.have = 0;
   a.started = false;
+  if (a.partial_version != kProtocolVersion) return refuse_version(a.partial_version);
+  out = a.partial;
   return FeedResult::Complete;
 }
 
 Frame pack_node_status(const NodeStatus& s, std::uint8_t counter) {
   Frame f = classic(kIdNodeStatus);
-  put_le(f.data + 0, s.can_drops, 2);
+  put_le(f.data + 0, s.records_dropped, 2);
   put_le(f.data + 2, s.adc_lost_blocks, 2);
   f.data[4] = s.flags;
   f.data[5] = s.last_refusal;
@@ -199,7 +200,7 @@ Frame pack_node_status(const NodeStatus& s, std::uint8_t counter) {
 
 bool unpack_node_status(const Frame& f, NodeStatus& s) {
   if (f.id != kIdNodeStatus || f.len != 8 || !crc_ok(f)) return false;
-  s.can_drops = static_cast<std::uint16_t>(get_le(f.data, 2));
+  s.records_dropped = static_cast<std::uint16_t>(get_le(f.data, 2));
   s.adc_lost_blocks = static_cast<std::uint16_t>(get_le(f.data + 2, 2));
   s.flags = f.data[4];
   s.last_refusal = f.data[5];

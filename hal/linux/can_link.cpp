@@ -165,9 +165,9 @@ void CanLink::pump(fw::can::TxQueue& q, const FrameHandler& on_frame) {
 
 bool CanLink::flush(fw::can::TxQueue& q, Clock::time_point deadline) {
   const FrameHandler ignore;
-  while (q.count > 0) {
+  while (fw::can::tx_frames_waiting(q) > 0) {
     pump(q, ignore);
-    if (q.count == 0) break;
+    if (fw::can::tx_frames_waiting(q) == 0) break;
     if (clock_.now() >= deadline) return false;
     clock_.sleep_for(std::chrono::milliseconds(1));
   }

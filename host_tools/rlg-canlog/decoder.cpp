@@ -10,6 +10,13 @@ namespace rlg::canlog {
 
 namespace can = fw::can;
 
+namespace {
+/// What protocol version 1 sent: classic frames 0x110..0x115 (the
+/// assembler's bits 0..5), or one 48-byte FD frame.
+constexpr std::uint32_t kVersion1Frames = 0x3FU;
+constexpr std::uint8_t kVersion1FdLength = 48;
+}  // namespace
+
 void Decoder::on_frame(const can::Frame& f, std::uint64_t time_us, bool error_frame) {
   if (s_.frames == 0) s_.first_time_us = time_us;
   ++s_.frames;
@@ -19,17 +26,30 @@ void Decoder::on_frame(const can::Frame& f, std::uint64_t time_us, bool error_fr
     return;
   }
   fw::OutputRecord r{};
+  const std::uint32_t had = asm_.have;
+  const std::uint64_t incomplete = asm_.incomplete;
   const can::FeedResult res = can::feed(asm_, f, r);
+  // Version 1's classic records: G, X, Y, Z, info, time, and no RLG_RECORD_SEQUENCE on the bus at all.
+  if (f.id == can::kIdRecordSequence && res != can::FeedResult::NotRecord && res != can::FeedResult::BadCrc) {
+    sequence_frames_seen_ = true;
+  }
+  if (asm_.incomplete > incomplete && had == kVersion1Frames && !sequence_frames_seen_) ++s_.version1_records;
   s_.crc_errors_records = asm_.crc_errors;
   s_.incomplete = asm_.incomplete;
+  s_.unknown_version_records = asm_.unknown_version;
+  s_.unknown_version = asm_.last_unknown_version;
   switch (res) {
     case can::FeedResult::Complete:
       ++s_.record_frames;
       on_record(r, time_us);
       return;
-    case can::FeedResult::Pending: ++s_.record_frames; return;
+    case can::FeedResult::Pending:
+    case can::FeedResult::UnknownVersion: ++s_.record_frames; return;
     case can::FeedResult::BadCrc: return;  // counted by the assembler
-    case can::FeedResult::BadLength: ++s_.bad_length; return;
+    case can::FeedResult::BadLength:
+      ++s_.bad_length;
+      if (f.id == can::kIdRecordFd && f.len == kVersion1FdLength) ++s_.version1_records;
+      return;
     case can::FeedResult::NotRecord: break;
   }
   const bool plain = (f.flags & (can::kFlagEff | can::kFlagRtr | can::kFlagFd)) == 0;
@@ -111,9 +131,11 @@ void Decoder::release(const Held& h) {
       ++s_.restarts;
       if (s_.restart_list.size() < kMaxListed) s_.restart_list.push_back({last, r.sequence, h.time_us});
     } else if (r.sequence > last + 1) {
+      const bool node_dropped = (r.status & fw::status_bits::kCanRecordsDropped) != 0;
       ++s_.gaps;
       s_.missing_records += r.sequence - last - 1;
-      if (s_.gap_list.size() < kMaxListed) s_.gap_list.push_back({last + 1, r.sequence - 1, h.time_us});
+      if (node_dropped) s_.missing_node_dropped += r.sequence - last - 1;
+      if (s_.gap_list.size() < kMaxListed) s_.gap_list.push_back({last + 1, r.sequence - 1, h.time_us, node_dropped});
     }
   }
   restart_pending_ = false;
@@ -140,7 +162,8 @@ void Decoder::on_status(const can::NodeStatus& st) {
     // Cumulative, saturating 16-bit counters: count what they grew by while
     // we listened; a decrease means the node's counters restarted.
     const can::NodeStatus& prev = *s_.last_status;
-    s_.can_drops += st.can_drops >= prev.can_drops ? st.can_drops - prev.can_drops : st.can_drops;
+    s_.records_dropped +=
+        st.records_dropped >= prev.records_dropped ? st.records_dropped - prev.records_dropped : st.records_dropped;
     s_.adc_lost_blocks +=
         st.adc_lost_blocks >= prev.adc_lost_blocks ? st.adc_lost_blocks - prev.adc_lost_blocks : st.adc_lost_blocks;
   }
@@ -150,12 +173,30 @@ void Decoder::on_status(const can::NodeStatus& st) {
 void Decoder::finish() {
   if (finished_) return;
   finished_ = true;
-  if (asm_.started && asm_.have != 0) ++asm_.incomplete;
+  if (asm_.started && asm_.have != 0) {
+    ++asm_.incomplete;
+    if (asm_.have == kVersion1Frames && !sequence_frames_seen_) ++s_.version1_records;
+  }
   asm_.have = 0;
   asm_.started = false;
   release_all();
   s_.crc_errors_records = asm_.crc_errors;
   s_.incomplete = asm_.incomplete;
+}
+
+std::string version_refusal_text(const Summary& s) {
+  std::string out;
+  if (s.unknown_version_records > 0) {
+    out = fmt::format("{} records of protocol version {} refused", s.unknown_version_records, s.unknown_version);
+  }
+  if (s.version1_records > 0) {
+    out += fmt::format("{}{} records of protocol version 1 (no RLG_RECORD_SEQUENCE frame, or a 48-byte FD frame) refused",
+                       out.empty() ? "" : "; ", s.version1_records);
+  }
+  if (out.empty()) return out;
+  return fmt::format("{}: this rlg-canlog reads protocol version {} only (firmware/can-protocol.md); they are not in "
+                     "the records",
+                     out, can::kProtocolVersion);
 }
 
 std::string opcode_name(std::uint8_t opcode) {
@@ -177,12 +218,13 @@ std::string node_flag_names(std::uint8_t flags) {
                                                         {nf::kCalibrating, "calibrating"},
                                                         {nf::kEstimateValid, "estimate_valid"},
                                                         {nf::kBusRecovered, "bus_recovered"},
-                                                        {nf::kFdFrames, "fd_frames"}};
+                                                        {nf::kFdFrames, "fd_frames"},
+                                                        {nf::kFramesDropped, "frames_dropped"}};
   std::string out;
   for (const auto& [bit, name] : names) {
     if (flags & bit) out += (out.empty() ? "" : ", ") + std::string(name);
   }
-  if (flags & 0xE0U) out += fmt::format("{}unknown 0x{:02X}", out.empty() ? "" : ", ", flags & 0xE0U);
+  if (flags & 0xC0U) out += fmt::format("{}unknown 0x{:02X}", out.empty() ? "" : ", ", flags & 0xC0U);
   return out.empty() ? "none" : out;
 }
 
@@ -217,9 +259,12 @@ std::string summary_text(const Summary& s) {
   } else {
     line("  records: 0");
   }
-  std::string gaps = fmt::format("  sequence gaps: {} ({} records missing)", s.gaps, s.missing_records);
+  std::string gaps = fmt::format("  sequence gaps: {} ({} records missing, {} of them dropped by the gyro's queue and "
+                                 "flagged)",
+                                 s.gaps, s.missing_records, s.missing_node_dropped);
   for (std::size_t i = 0; i < s.gap_list.size() && i < 20; ++i) {
-    gaps += fmt::format("{} {}..{}", i == 0 ? ":" : ",", s.gap_list[i].first, s.gap_list[i].last);
+    gaps += fmt::format("{} {}..{}{}", i == 0 ? ":" : ",", s.gap_list[i].first, s.gap_list[i].last,
+                        s.gap_list[i].node_dropped ? " (gyro queue)" : "");
   }
   if (s.gap_list.size() > 20) gaps += ", ...";
   line(gaps);
@@ -245,6 +290,7 @@ std::string summary_text(const Summary& s) {
   }
   line(fmt::format("  CRC errors: {} in record frames, {} in other frames; incomplete records: {}; wrong lengths: {}",
                    s.crc_errors_records, s.crc_errors_other, s.incomplete, s.bad_length));
+  if (const std::string v = version_refusal_text(s); !v.empty()) line("  " + v);
   if (s.malformed_lines > 0) {
     std::string ml = fmt::format("  malformed lines skipped: {}", s.malformed_lines);
     for (std::size_t i = 0; i < s.malformed_list.size() && i < 20; ++i) {
@@ -256,9 +302,9 @@ std::string summary_text(const Summary& s) {
   }
   if (s.last_status) {
     const auto& st = *s.last_status;
-    line(fmt::format("  node status: transmit-queue drops {} and lost ADC blocks {} while listening (counters now {}, "
-                     "{}); flags now: {}; last refusal: {}",
-                     s.can_drops, s.adc_lost_blocks, st.can_drops, st.adc_lost_blocks, node_flag_names(st.flags),
+    line(fmt::format("  node status: records dropped by the transmit queue {} and lost ADC blocks {} while listening "
+                     "(counters now {}, {}); flags now: {}; last refusal: {}",
+                     s.records_dropped, s.adc_lost_blocks, st.records_dropped, st.adc_lost_blocks, node_flag_names(st.flags),
                      st.last_refusal == 0 ? std::string("none")
                                           : can::refusal_text(static_cast<can::Refusal>(st.last_refusal))));
     if ((s.node_flags_seen & ~st.flags) != 0) {
@@ -291,7 +337,9 @@ double seconds(std::uint64_t us) { return static_cast<double>(us) / 1e6; }
 nlohmann::json summary_json(const Summary& s, double fs) {
   using nlohmann::json;
   json gaps = json::array();
-  for (const auto& g : s.gap_list) gaps.push_back({{"first", g.first}, {"last", g.last}, {"time_s", seconds(g.time_us)}});
+  for (const auto& g : s.gap_list) {
+    gaps.push_back({{"first", g.first}, {"last", g.last}, {"time_s", seconds(g.time_us)}, {"node_dropped", g.node_dropped}});
+  }
   json restarts = json::array();
   for (const auto& r : s.restart_list) restarts.push_back({{"from", r.from}, {"to", r.to}, {"time_s", seconds(r.time_us)}});
   json out_of_order = json::array();
@@ -311,7 +359,7 @@ nlohmann::json summary_json(const Summary& s, double fs) {
   }
   auto status_json = [](const std::optional<can::NodeStatus>& st) -> json {
     if (!st) return nullptr;
-    return {{"can_drops", st->can_drops},
+    return {{"records_dropped", st->records_dropped},
             {"adc_lost_blocks", st->adc_lost_blocks},
             {"flags", st->flags},
             {"flags_text", node_flag_names(st->flags)},
@@ -328,6 +376,7 @@ nlohmann::json summary_json(const Summary& s, double fs) {
       {"last_sequence", s.last_sequence ? json(*s.last_sequence) : json(nullptr)},
       {"sequence_gaps", s.gaps},
       {"missing_records", s.missing_records},
+      {"missing_records_node_dropped", s.missing_node_dropped},
       {"gaps", gaps},
       {"gaps_listed_complete", s.gap_list.size() == s.gaps},
       {"sequence_restarts", s.restarts},
@@ -342,11 +391,15 @@ nlohmann::json summary_json(const Summary& s, double fs) {
       {"crc_errors_record_frames", s.crc_errors_records},
       {"crc_errors_other_frames", s.crc_errors_other},
       {"incomplete_records", s.incomplete},
+      {"protocol_version", can::kProtocolVersion},
+      {"unknown_version_records", s.unknown_version_records},
+      {"unknown_version", s.unknown_version_records > 0 ? json(s.unknown_version) : json(nullptr)},
+      {"version1_records", s.version1_records},
       {"wrong_length_frames", s.bad_length},
       {"record_status_bits_seen", s.status_bits_seen},
       {"record_status_seen_text", host::status_names(s.status_bits_seen)},
       {"node_status_frames", s.node_status_frames},
-      {"node_can_drops_while_listening", s.can_drops},
+      {"node_records_dropped_while_listening", s.records_dropped},
       {"node_adc_lost_blocks_while_listening", s.adc_lost_blocks},
       {"node_flags_seen", s.node_flags_seen},
       {"node_status_first", status_json(s.first_status)},

@@ -22,6 +22,7 @@ namespace rlg::canlog {
 struct Gap {
   std::uint32_t first = 0, last = 0;
   std::uint64_t time_us = 0;  ///< when the record after the gap arrived
+  bool node_dropped = false;  ///< the record after it carries can_records_dropped: the gyro's queue dropped them
 };
 
 /// The sequence went backwards (the node was reset, or records came out of order).
@@ -56,6 +57,7 @@ struct Summary {
   std::optional<std::uint32_t> first_sequence, last_sequence;
   std::uint64_t gaps = 0;             ///< runs of missing sequence numbers
   std::uint64_t missing_records = 0;  ///< sequence numbers in those runs
+  std::uint64_t missing_node_dropped = 0;  ///< of them, in gaps the gyro flagged as its queue's drops
   std::vector<Gap> gap_list;          ///< the first kMaxListed of them
   std::uint64_t restarts = 0;
   std::vector<Restart> restart_list;
@@ -69,11 +71,18 @@ struct Summary {
   std::uint64_t crc_errors_other = 0;    ///< node status, parameter and ACK frames with a bad CRC-8
   std::uint64_t bad_length = 0;          ///< gyro frames with the wrong data length
   std::uint64_t incomplete = 0;          ///< records abandoned with frames missing
+  /// Records refused for their protocol version (not decoded, not handed
+  /// on): another version's RLG_RECORD_SEQUENCE / FD byte 48 (the last one
+  /// seen in unknown_version), or version 1's frames (6 classic frames
+  /// without RLG_RECORD_SEQUENCE, or a 48-byte FD frame).
+  std::uint64_t unknown_version_records = 0;
+  std::uint8_t unknown_version = 0;
+  std::uint64_t version1_records = 0;
   std::uint32_t status_bits_seen = 0;    ///< OR of every record's status word
 
   std::uint64_t node_status_frames = 0;
   std::optional<fw::can::NodeStatus> first_status, last_status;
-  std::uint64_t can_drops = 0;        ///< frames the gyro's queue dropped while we listened (CanDrops increase)
+  std::uint64_t records_dropped = 0;  ///< records the gyro's queue dropped while we listened (RecordsDropped increase)
   std::uint64_t adc_lost_blocks = 0;  ///< ADC blocks the gyro lost while we listened (AdcLostBlocks increase)
   std::uint8_t node_flags_seen = 0;   ///< OR of the node status flags
   std::optional<std::int64_t> param_a_q40, param_b_q40;  ///< the last PARAM_A, PARAM_B
@@ -133,6 +142,7 @@ class Decoder {
   std::optional<std::uint32_t> released_;         ///< the last sequence handed on
   bool restart_pending_ = false;                  ///< the next release follows a restart
   bool finished_ = false;
+  bool sequence_frames_seen_ = false;             ///< an RLG_RECORD_SEQUENCE frame came (the log is not version 1's)
 };
 
 /// Names of the commands' opcodes ("SET_A", ...) and of node flags.
@@ -140,6 +150,9 @@ std::string opcode_name(std::uint8_t opcode);
 std::string node_flag_names(std::uint8_t flags);
 /// "a command value is out of range (field b)": the refusal with its detail explained.
 std::string refusal_explained(fw::can::Refusal r, std::uint32_t detail);
+
+/// Records refused for their protocol version, said for a user; "" when none.
+std::string version_refusal_text(const Summary& s);
 
 /// The summary as the text rlg-canlog prints and as the --summary JSON.
 std::string summary_text(const Summary& s);

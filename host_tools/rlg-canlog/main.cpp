@@ -6,7 +6,8 @@
 // traffic, and sends the configuration commands, each acknowledged.
 //
 // Exit codes: 0 done; 1 the interface or a file could not be used; 2 bad
-// input (options, a calibration file); 3 a command was refused or not
+// input (options, a calibration file, records of a protocol version this
+// rlg-canlog does not read: refused, counted, the rest written); 3 a command was refused or not
 // acknowledged in time; 130 stopped by SIGINT / SIGTERM (the records up to
 // then, the candump copy and the summary are written whole). Malformed log
 // lines are counted, listed with their line numbers and skipped.
@@ -196,7 +197,8 @@ int main(int argc, char** argv) {
       meta.input = source;
       meta.sample_rate_hz = fs;  // --sample-rate: t_end_s = end sample / sample rate
       meta.calibration = "as the gyro compensated (G = X without one)";
-      meta.extra.emplace_back("status_note", "0x8000: a field saturated on the bus");
+      meta.extra.emplace_back("status_note", "0x8000: a field saturated on the bus; 0x40000: the gyro's queue dropped "
+                                             "records before this one");
       outs.csv = std::make_unique<rlg::host::RecordsWriter>(out, meta);
     }
     if (!candump_out.empty()) outs.candump = std::make_unique<rlg::host::OutputFile>(candump_out);
@@ -207,9 +209,14 @@ int main(int argc, char** argv) {
   rlg::canlog::Decoder decoder([&](const rlg::fw::OutputRecord& r) {
     if (outs.csv) outs.csv->add(rlg::host::from_firmware(r, fs));
   });
+  bool version_warned = false;
   auto handle = [&](const Received& rx) {
     outs.frame(rx.frame, rx.time_us, rx.iface);
     decoder.on_frame(rx.frame, rx.time_us, rx.error_frame);
+    if (live && !version_warned && !rlg::canlog::version_refusal_text(decoder.summary()).empty()) {
+      fmt::print(stderr, "rlg-canlog: warning: {}\n", rlg::canlog::version_refusal_text(decoder.summary()));
+      version_warned = true;
+    }
   };
 
   // No SA_RESTART: poll() on the socket and read() on a log that is a FIFO
@@ -245,8 +252,9 @@ int main(int argc, char** argv) {
           fmt::print("rlg-canlog: a = {:.9e}, b = {:.9e} counts per sample unit in force (a_q40 = {}, b_q40 = {})\n",
                      static_cast<double>(q.a_q40) / 1099511627776.0, static_cast<double>(q.b_q40) / 1099511627776.0,
                      q.a_q40, q.b_q40);
-          fmt::print("rlg-canlog: node flags: {}; transmit-queue drops {}, lost ADC blocks {}; last refusal: {}\n",
-                     rlg::canlog::node_flag_names(q.status.flags), q.status.can_drops, q.status.adc_lost_blocks,
+          fmt::print("rlg-canlog: node flags: {}; records dropped by the transmit queue {}, lost ADC blocks {}; last "
+                     "refusal: {}\n",
+                     rlg::canlog::node_flag_names(q.status.flags), q.status.records_dropped, q.status.adc_lost_blocks,
                      q.status.last_refusal == 0 ? std::string("none")
                                                 : can::refusal_text(static_cast<can::Refusal>(q.status.last_refusal)));
         }
@@ -311,6 +319,10 @@ int main(int argc, char** argv) {
   const auto& s = decoder.summary();
   const bool stopped = rlg::host::interrupted();
   if (stopped && rc == 0) rc = rlg::host::kInterruptedExit;
+  if (const std::string v = rlg::canlog::version_refusal_text(s); !v.empty()) {
+    fmt::print(stderr, "rlg-canlog: {}\n", v);
+    if (rc == 0) rc = 2;
+  }
   if (logging) {
     fmt::print("rlg-canlog: {}: {} records{}{}\n", source, s.records,
                outs.csv ? fmt::format(" written to {}", out) : std::string(),
@@ -336,7 +348,7 @@ int main(int argc, char** argv) {
                     {"b_q40", query_result->b_q40},
                     {"flags", query_result->status.flags},
                     {"flags_text", rlg::canlog::node_flag_names(query_result->status.flags)},
-                    {"can_drops", query_result->status.can_drops},
+                    {"records_dropped", query_result->status.records_dropped},
                     {"adc_lost_blocks", query_result->status.adc_lost_blocks},
                     {"last_refusal", query_result->status.last_refusal}};
     }

@@ -48,8 +48,24 @@ std::string adc_counts(const hal::lnx::AdcCounters& a) {
 
 std::string can_counts(const hal::lnx::CanLink& link, const fw::can::TxQueue& q) {
   const auto& c = link.counters();
-  return fmt::format("CAN {}: {} frames sent, {} dropped, {} queued (high water {}), {} ENOBUFS, {} outages", link_state_text(link.state()),
-                     c.frames_sent, q.dropped_frames, q.count, q.high_water, c.enobufs, c.netdown + c.busoff + c.gone);
+  return fmt::format("CAN {}: {} frames sent, {} records and {} other frames dropped, {} records queued (high water {} of {}), "
+                     "{} ENOBUFS, {} outages",
+                     link_state_text(link.state()), c.frames_sent, q.dropped_records, q.dropped_frames, q.record_count,
+                     q.high_water, fw::can::TxQueue::kRecordCapacity, c.enobufs, c.netdown + c.busoff + c.gone);
+}
+
+/// The run of records the node's queue dropped, once it is closed (or at
+/// the stop): which sequences never reach the bus.
+void log_dropped_run(const fw::can::NodeState& node, Logger& log) {
+  const std::uint32_t first = node.drop_first_sequence, last = node.drop_last_sequence;
+  if (node.drop_open) {
+    log.warning("CAN transmit queue full: records {}..{} ({}) dropped, the last ones before the stop", first, last,
+                last - first + 1);
+  } else {
+    log.warning("CAN transmit queue full: records {}..{} ({}) dropped; record {} carries can_records_dropped ({} records "
+                "dropped in all)",
+                first, last, last - first + 1, last + 1, node.tx.dropped_records);
+  }
 }
 
 }  // namespace
@@ -167,6 +183,7 @@ int run_daemon(const GyrodConfig& cfg, const fw::PipelineConfig& pipeline, Devic
   auto last_data = t_start, last_stats = t_start, last_lost_log = t_start, spi_fail_since = t_start;
   bool data_started = false, idle_warned = false, line_warned = false, spi_failing = false, stopped_warned = false;
   std::uint64_t lost_reported = 0, lost_logged = 0, bad_frames = 0, not_running_seen = 0;
+  std::uint32_t drop_runs_logged = 0;
   LinkState last_state = link.state();
   int rc = kExitOk;
   const char* why = "SIGTERM/SIGINT";
@@ -253,14 +270,19 @@ int run_daemon(const GyrodConfig& cfg, const fw::PipelineConfig& pipeline, Devic
         last_lost_log = now;
       }
     }
+    if (node->drop_runs > drop_runs_logged && !node->drop_open) {
+      log_dropped_run(*node, log);
+      drop_runs_logged = node->drop_runs;
+    }
     link.pump(node->tx, handle);
     if (link.had_outage()) node->bus_recovered = true;
     if (link.state() != last_state) {
       if (link.state() == LinkState::Up) {
-        log.notice("CAN {} is back up; {} frames dropped so far", cfg.can_interface, node->tx.dropped_frames);
+        log.notice("CAN {} is back up; {} records dropped so far", cfg.can_interface, node->tx.dropped_records);
       } else {
-        log.warning("CAN {} {}: {}; records wait in the queue ({} frames), then whole records are dropped and counted",
-                    cfg.can_interface, link_state_text(link.state()), link.last_error(), fw::can::TxQueue::kCapacity);
+        log.warning("CAN {} {}: {}; records wait in the queue ({} records), then whole records are dropped, counted and "
+                    "flagged",
+                    cfg.can_interface, link_state_text(link.state()), link.last_error(), fw::can::TxQueue::kRecordCapacity);
       }
       last_state = link.state();
     }
@@ -294,7 +316,11 @@ int run_daemon(const GyrodConfig& cfg, const fw::PipelineConfig& pipeline, Devic
   revert();
   const bool flushed = link.flush(node->tx, clock.now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
                                                               std::chrono::duration<double>(cfg.flush_timeout_s)));
-  if (!flushed) log.warning("CAN: {} queued frames not sent within {} s", node->tx.count, cfg.flush_timeout_s);
+  if (node->drop_runs > drop_runs_logged) log_dropped_run(*node, log);
+  if (!flushed) {
+    log.warning("CAN: {} queued frames ({} records) not sent within {} s", fw::can::tx_frames_waiting(node->tx),
+                node->tx.record_count, cfg.flush_timeout_s);
+  }
   log.notice("stopped ({}) after {:.1f} s: {}; {} records; {}", why, seconds(t_start, clock.now()), adc_counts(src.counters()),
              out.records, can_counts(link, node->tx));
   if (out.csv && out.csv_error.empty()) {
@@ -313,8 +339,9 @@ int run_daemon(const GyrodConfig& cfg, const fw::PipelineConfig& pipeline, Devic
     summary->drdy = dev.drdy.counters();
     summary->can = link.counters();
     summary->records = out.records;
+    summary->can_dropped_records = node->tx.dropped_records;
     summary->can_dropped_frames = node->tx.dropped_frames;
-    summary->can_queued_at_exit = node->tx.count;
+    summary->can_queued_at_exit = fw::can::tx_frames_waiting(node->tx);
     summary->commands_accepted = node->commands_accepted;
     summary->commands_refused = node->commands_refused;
     summary->flushed = flushed;

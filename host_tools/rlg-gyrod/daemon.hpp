@@ -44,8 +44,9 @@ struct RunSummary {
   hal::lnx::DataReadyCounters drdy{};
   hal::lnx::CanLinkCounters can{};
   std::uint64_t records = 0;
-  std::uint64_t can_dropped_frames = 0;
-  std::uint64_t can_queued_at_exit = 0;
+  std::uint64_t can_dropped_records = 0;  ///< whole records the node's queue had no room for
+  std::uint64_t can_dropped_frames = 0;   ///< other frames: answers without room, frames the kernel refused for good
+  std::uint64_t can_queued_at_exit = 0;   ///< frames
   std::uint64_t commands_accepted = 0, commands_refused = 0;
   bool flushed = true;
 };

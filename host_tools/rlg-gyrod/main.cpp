@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
   over("--gpio-chip", "data_ready.chip", gpio_chip, "GPIO chip of the data-ready line: name, path, number or label");
   over("--gpio-line", "data_ready.line", gpio_line, "line offset of the data-ready signal on that chip");
   over("-i,--can-interface", "can.interface", can_if, "SocketCAN interface, e.g. can0 or vcan0");
-  auto* fd_flag = app.add_flag("--can-fd", can_fd, "send each record as one 48-byte CAN FD frame (can.frames = \"fd\")");
+  auto* fd_flag = app.add_flag("--can-fd", can_fd, "send each record as one 64-byte CAN FD frame (can.frames = \"fd\")");
   auto* classic_flag = app.add_flag("--can-classic", can_classic, "send each record as six classic frames (can.frames = \"classic\")");
   fd_flag->excludes(classic_flag);
   over("--bitrate", "can.bitrate", bitrate, "assumed nominal CAN bitrate, bit/s (for the bus-load check)");

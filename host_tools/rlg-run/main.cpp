@@ -217,7 +217,7 @@ int main(int argc, char** argv) {
   bool can_fd = false;
   app.add_option("--candump", candump_out,
                  "also write the record frames the gyro sends on CAN (firmware/can-protocol.md) as a candump -L log");
-  app.add_flag("--can-fd", can_fd, "--candump: one 48-byte CAN FD frame per record instead of six classic frames");
+  app.add_flag("--can-fd", can_fd, "--candump: one 64-byte CAN FD frame per record instead of seven classic frames");
   app.add_flag("-q,--quiet", quiet, "no progress line");
   CLI11_PARSE(app, argc, argv);
   rlg::host::install_interrupt_handlers();  // Ctrl-C stops at a block boundary, outputs kept whole

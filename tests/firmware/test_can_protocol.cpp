@@ -1,5 +1,6 @@
-// The CAN protocol: CRC-8/AUTOSAR, record frames round trip, saturation,
-// sequence unwrap, command parsing and refusals, candump lines.
+// The CAN protocol: CRC-8/AUTOSAR, record frames round trip (the 32-bit
+// status and sequence), saturation, the protocol version, command parsing
+// and refusals, candump lines.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -23,7 +24,7 @@ OutputRecord random_record(std::mt19937_64& rng, std::uint32_t seq) {
   r.y_q16 = v48(rng);
   r.z_q16 = v48(rng);
   r.g_q24 = v48(rng);
-  r.status = static_cast<std::uint32_t>(rng() & 0x7FF);
+  r.status = static_cast<std::uint32_t>(rng()) & ~kStatusCanSaturated;  // every bit but the bus's own
   r.crossings = static_cast<std::uint32_t>(rng() % 1500);
   return r;
 }
@@ -51,13 +52,13 @@ TEST(RecordFrames, ClassicRoundTripBitExact) {
   for (std::uint32_t seq = 0; seq < 2000; ++seq) {
     const OutputRecord r = random_record(rng, seq);
     Frame frames[kMaxFramesPerRecord];
-    ASSERT_EQ(pack_record(r, FrameFormat::Classic, frames), 6u);
+    ASSERT_EQ(pack_record(r, FrameFormat::Classic, frames), 7u);
     OutputRecord got{};
-    for (int i = 0; i < 6; ++i) {
+    for (int i = 0; i < 7; ++i) {
       EXPECT_EQ(frames[i].len, 8);
       EXPECT_EQ(frames[i].data[6], seq & 0xFF) << "counter byte";
       const FeedResult res = feed(a, frames[i], got);
-      EXPECT_EQ(res, i == 5 ? FeedResult::Complete : FeedResult::Pending);
+      EXPECT_EQ(res, i == 6 ? FeedResult::Complete : FeedResult::Pending);
     }
     rlg::test::expect_same_record(got, r);
   }
@@ -74,7 +75,8 @@ TEST(RecordFrames, FdRoundTripFullInt64) {
     r.g_q24 = static_cast<std::int64_t>(rng());
     Frame f[kMaxFramesPerRecord];
     ASSERT_EQ(pack_record(r, FrameFormat::Fd, f), 1u);
-    EXPECT_EQ(f[0].len, 48);
+    EXPECT_EQ(f[0].len, 64);
+    EXPECT_EQ(f[0].data[48], kProtocolVersion);
     EXPECT_TRUE(f[0].flags & kFlagFd);
     OutputRecord got{};
     ASSERT_EQ(feed(a, f[0], got), FeedResult::Complete);
@@ -91,7 +93,7 @@ TEST(RecordFrames, Int48SaturatesAndSaysSo) {
   pack_record(r, FrameFormat::Classic, f);
   RecordAssembler a;
   OutputRecord got{};
-  for (int i = 0; i < 6; ++i) feed(a, f[i], got);
+  for (int i = 0; i < 7; ++i) feed(a, f[i], got);
   EXPECT_EQ(got.x_q24, (std::int64_t{1} << 47) - 1);
   EXPECT_EQ(got.g_q24, -(std::int64_t{1} << 47));
   EXPECT_EQ(got.status, 0x3u | kStatusCanSaturated);
@@ -103,7 +105,7 @@ TEST(RecordFrames, EverySingleBitErrorIsCaught) {
   Frame f[kMaxFramesPerRecord];
   pack_record(r, FrameFormat::Classic, f);
   int caught = 0, total = 0;
-  for (int k = 0; k < 6; ++k) {
+  for (int k = 0; k < 7; ++k) {
     for (int bit = 0; bit < 64; ++bit) {
       Frame bad = f[k];
       bad.data[bit / 8] ^= static_cast<std::uint8_t>(1U << (bit % 8));
@@ -117,18 +119,46 @@ TEST(RecordFrames, EverySingleBitErrorIsCaught) {
   EXPECT_EQ(caught, total);
 }
 
-TEST(RecordFrames, SequenceUnwrapsPast24Bits) {
+TEST(RecordFrames, TheFull32BitSequenceTravelsInAnyOrder) {
+  // No unwrapping: classic frames carry all 32 bits (counter + SequenceHigh),
+  // so sequences far apart, around 2^24 and at 2^32 - 1, come back exact.
   RecordAssembler a;
   std::mt19937_64 rng(3);
-  const std::uint32_t start = (1U << 24) - 3;
-  for (std::uint32_t seq = start; seq < start + 6; ++seq) {
+  const std::uint32_t sequences[] = {0xFFFF'FFFFU, (1U << 24) - 1, 1U << 24, 5, 0x8000'0000U, (1U << 24) + 0x1234};
+  for (std::uint32_t seq : sequences) {
     const OutputRecord r = random_record(rng, seq);
     Frame f[kMaxFramesPerRecord];
     pack_record(r, FrameFormat::Classic, f);
     OutputRecord got{};
-    for (int i = 0; i < 6; ++i) feed(a, f[i], got);
-    // The assembler starts with bits 24..31 zero: the first ones are below 2^24.
+    for (int i = 0; i < 7; ++i) feed(a, f[i], got);
     EXPECT_EQ(got.sequence, seq);
+  }
+}
+
+TEST(RecordFrames, ARecordOfAnotherVersionIsRefusedWholeAndCounted) {
+  std::mt19937_64 rng(8);
+  const OutputRecord r = random_record(rng, 300), next = random_record(rng, 301);
+  for (const FrameFormat format : {FrameFormat::Classic, FrameFormat::Fd}) {
+    Frame f[kMaxFramesPerRecord], g[kMaxFramesPerRecord];
+    const std::uint32_t n = pack_record(r, format, f);
+    pack_record(next, format, g);
+    // Version 3: the byte after the sequence (classic) or byte 48 (FD), resealed so only the version is wrong.
+    Frame& versioned = f[n - 1];
+    versioned.data[format == FrameFormat::Fd ? 48 : 3] = 3;
+    seal(versioned, versioned.data[versioned.len - 2]);
+    RecordAssembler a;
+    OutputRecord got{};
+    got.sequence = 12345;
+    for (std::uint32_t i = 0; i + 1 < n; ++i) EXPECT_EQ(feed(a, f[i], got), FeedResult::Pending);
+    EXPECT_EQ(feed(a, f[n - 1], got), FeedResult::UnknownVersion);
+    EXPECT_EQ(got.sequence, 12345u) << "nothing of it decoded";
+    EXPECT_EQ(a.unknown_version, 1u);
+    EXPECT_EQ(a.last_unknown_version, 3);
+    EXPECT_EQ(a.incomplete, 0u) << "refused, not incomplete";
+    FeedResult last = FeedResult::NotRecord;
+    for (std::uint32_t i = 0; i < n; ++i) last = feed(a, g[i], got);
+    EXPECT_EQ(last, FeedResult::Complete) << "the next record of this version decodes";
+    rlg::test::expect_same_record(got, next);
   }
 }
 
@@ -140,13 +170,13 @@ TEST(RecordFrames, MissingFrameAbandonsTheRecord) {
   Frame f0[kMaxFramesPerRecord], f1[kMaxFramesPerRecord];
   pack_record(r0, FrameFormat::Classic, f0);
   pack_record(r1, FrameFormat::Classic, f1);
-  for (int i = 0; i < 6; ++i) {
+  for (int i = 0; i < 7; ++i) {
     if (i != 3) {
       EXPECT_NE(feed(a, f0[i], got), FeedResult::Complete);
     }
   }
   int complete = 0;
-  for (int i = 0; i < 6; ++i) complete += feed(a, f1[i], got) == FeedResult::Complete;
+  for (int i = 0; i < 7; ++i) complete += feed(a, f1[i], got) == FeedResult::Complete;
   EXPECT_EQ(complete, 1);
   EXPECT_EQ(a.incomplete, 1u);
   rlg::test::expect_same_record(got, r1);

@@ -55,6 +55,7 @@ void check_frame(const can::Frame& f, can::RecordAssembler& assembler) {
   const can::FeedResult fr = can::feed(assembler, f, r);
   if (fr == can::FeedResult::Complete || fr == can::FeedResult::Pending) RLG_FUZZ_CHECK(can::crc_ok(f));
   if (fr == can::FeedResult::BadCrc) RLG_FUZZ_CHECK(assembler.crc_errors == crc_before + 1);
+  if (fr == can::FeedResult::UnknownVersion) RLG_FUZZ_CHECK(can::crc_ok(f) && assembler.last_unknown_version != can::kProtocolVersion);
   if (fr == can::FeedResult::Complete && f.id != can::kIdRecordFd) {
     // A classic record re-packs to frames that reassemble to the same record.
     can::Frame frames[can::kMaxFramesPerRecord];
@@ -65,8 +66,8 @@ void check_frame(const can::Frame& f, can::RecordAssembler& assembler) {
     for (std::uint32_t i = 0; i < n; ++i) last = can::feed(fresh, frames[i], again);
     RLG_FUZZ_CHECK(last == can::FeedResult::Complete);
     RLG_FUZZ_CHECK(again.x_q24 == r.x_q24 && again.g_q24 == r.g_q24 && again.y_q16 == r.y_q16 &&
-                   again.z_q16 == r.z_q16 && again.end_sample == r.end_sample &&
-                   (again.sequence & 0xFFFFFFU) == (r.sequence & 0xFFFFFFU));
+                   again.z_q16 == r.z_q16 && again.end_sample == r.end_sample && again.sequence == r.sequence &&
+                   again.status == r.status && again.crossings == r.crossings);
   }
   // The candump line of any frame a bus can carry reads back to it.
   const bool fd = (f.flags & can::kFlagFd) != 0, rtr = (f.flags & can::kFlagRtr) != 0;

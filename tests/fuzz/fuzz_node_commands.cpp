@@ -61,19 +61,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   rlg::fuzz::FrameReader in{data, size};
   can::Frame f;
   while (in.next(f)) {
-    can::tx_clear(n.node->tx);
+    can::tx_clear(n.node->tx, n.node->tx.format);
     const Snapshot before = snap(n);
     const can::ParseResult p = can::parse_command(f);
     const can::Refusal r = can::node_on_frame(*n.node, f);
     const Snapshot after = snap(n);
     if (!p.for_us) {
-      RLG_FUZZ_CHECK(r == can::Refusal::None && n.node->tx.count == 0 && same(before, after));
+      RLG_FUZZ_CHECK(r == can::Refusal::None && can::tx_frames_waiting(n.node->tx) == 0 && same(before, after));
       continue;
     }
     if (r != can::Refusal::None) RLG_FUZZ_CHECK(same(before, after));
     const bool query = r == can::Refusal::None && p.command.opcode == can::Opcode::QueryStatus;
-    RLG_FUZZ_CHECK(n.node->tx.count == (query ? 4U : 1U));
-    can::Frame last = n.node->tx.frames[(n.node->tx.head + n.node->tx.count - 1) % can::TxQueue::kCapacity];
+    RLG_FUZZ_CHECK(can::tx_frames_waiting(n.node->tx) == (query ? 4U : 1U));
+    can::Frame last;
+    while (can::tx_peek(n.node->tx, last) && can::tx_frames_waiting(n.node->tx) > 1) can::tx_pop(n.node->tx);
     can::Ack a;
     RLG_FUZZ_CHECK(can::unpack_ack(last, a));
     RLG_FUZZ_CHECK(a.result == r && a.counter == p.command.counter &&

@@ -2,7 +2,8 @@
 """Writes the seed corpora of the fuzz targets (committed; rerun to refresh):
   corpus/command_parser/  frames in the fuzz_frames.hpp layout (flags, id u32 le, length, data):
                           every command sealed with its CRC-8/AUTOSAR, refusable variants, ACK,
-                          node status, parameters, a record's six classic frames, an FD record
+                          node status, parameters, a record's seven classic frames, an FD record
+                          (protocol version 2), and the same records of version 3
   corpus/node_commands/   the same frames (fuzz_node_commands reads the same layout)
   corpus/candump_reader/  candump -L logs: real firmware frames (FIXTURE_DIR/classic.log and
                           fd.log from make_canlog_fixture, if given) and every line form the
@@ -81,17 +82,26 @@ def frame_seeds():
     s["ack"] = frame(0x141, sealed(0x141, b"\x03\x05\x02\x00\x00\x00\x00\x00", 9))
     s["node_status"] = frame(0x118, sealed(0x118, struct.pack("<HHBB", 3, 1, 0x11, 0) + b"\x00\x00", 7))
     s["param_a"] = frame(0x119, sealed(0x119, struct.pack("<q", 150_000_000)[:6] + b"\x00\x00", 8))
-    # One record as six classic frames (G, X, Y, Z, info, time), sequence 0x012345.
-    seq = 0x012345
-    rec = b""
-    for i, v in enumerate([1 << 30, (1 << 30) + 5, -(1 << 20), 1 << 18]):
-        rec += frame(0x110 + i, sealed(0x110 + i, struct.pack("<q", v)[:6] + b"\x00\x00", seq & 0xFF))
-    rec += frame(0x114, sealed(0x114, struct.pack("<HHH", 0x0081, 1437, seq >> 8) + b"\x00\x00", seq & 0xFF))
-    rec += frame(0x115, sealed(0x115, struct.pack("<Q", 123_456_789)[:6] + b"\x00\x00", seq & 0xFF))
-    s["record_classic"] = rec
-    fd = struct.pack("<qqqq", 1 << 40, (1 << 40) + 3, -7, 9) + struct.pack("<Q", 987_654_321)[:6]
-    fd += struct.pack("<IHH", 70_000, 0x0001, 1437) + b"\x00\x00"
-    s["record_fd"] = frame(0x120, sealed(0x120, fd, 70_000 & 0xFF), FD | BRS)
+    # One record as seven classic frames (G, X, Y, Z, info, time, sequence), sequence 0x01012345.
+    def record_classic(version):
+        seq = 0x01012345
+        rec = b""
+        for i, v in enumerate([1 << 30, (1 << 30) + 5, -(1 << 20), 1 << 18]):
+            rec += frame(0x110 + i, sealed(0x110 + i, struct.pack("<q", v)[:6] + b"\x00\x00", seq & 0xFF))
+        rec += frame(0x114, sealed(0x114, struct.pack("<IH", 0x00040081, 1437) + b"\x00\x00", seq & 0xFF))
+        rec += frame(0x115, sealed(0x115, struct.pack("<Q", 123_456_789)[:6] + b"\x00\x00", seq & 0xFF))
+        rec += frame(0x116, sealed(0x116, struct.pack("<I", seq >> 8)[:3] + bytes([version, 0, 0, 0, 0]), seq & 0xFF))
+        return rec
+
+    def record_fd(version):
+        fd = struct.pack("<qqqq", 1 << 40, (1 << 40) + 3, -7, 9) + struct.pack("<Q", 987_654_321)[:6]
+        fd += struct.pack("<IIH", 70_000, 0x00010001, 1437) + bytes([version]) + bytes(15)
+        return frame(0x120, sealed(0x120, fd, 70_000 & 0xFF), FD | BRS)
+
+    s["record_classic"] = record_classic(2)
+    s["record_fd"] = record_fd(2)
+    s["record_classic_version3"] = record_classic(3)
+    s["record_fd_version3"] = record_fd(3)
     return s
 
 
@@ -221,7 +231,7 @@ def main():
     write(d, "bad_lines.log", BAD.encode())
     write(d, "mixed.log", (good.splitlines()[0] + "\n" + BAD.splitlines()[2] + "\n" + good.splitlines()[7] + "\n").encode())
     if fixture:
-        for name, n in (("classic.log", 21), ("fd.log", 6)):
+        for name, n in (("classic.log", 24), ("fd.log", 6)):
             with open(os.path.join(fixture, name)) as f:
                 lines = f.readlines()[:n]
             write(d, "firmware_" + name, "".join(lines).encode())

@@ -182,7 +182,7 @@ if(EXISTS "${RLG_PYTHON}")
   add_test(NAME can_dbc.cantools_decodes_firmware_frames
            COMMAND ${RLG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cantools.py $<TARGET_FILE:rlg-run>
                    ${PROJECT_SOURCE_DIR}/firmware/rlg-lockin.dbc ${out}/cantools)
-  set_tests_properties(can_dbc.cantools_decodes_firmware_frames PROPERTIES PASS_REGULAR_EXPRESSION "\n5 passed, 0 failed")
+  set_tests_properties(can_dbc.cantools_decodes_firmware_frames PROPERTIES PASS_REGULAR_EXPRESSION "\n6 passed, 0 failed")
   # WAV (Python's wave module, and WAVE_FORMAT_EXTENSIBLE by hand) and .npy (numpy, versions 1.0-3.0) through the
   # firmware, bit-exact with the raw int16 samples; the bad ones refused naming the file and the field.
   add_test(NAME rlg_run.capture_formats_wav_npy

@@ -593,7 +593,7 @@ def canlog_skips_and_reports_malformed_lines():
     rc, out, err = run("rlg-canlog", "--log", p, "-o", w("malformed_bus.csv"), "--summary", w("malformed_bus.json"), expect=0)
     has(out, rf"malformed lines skipped: 4\n    line {numbers[0]}: expected the timestamp .*\n    line {numbers[1]}: .*"
              rf"\n    line {numbers[2]}: .*\\x00.*\n    line {numbers[3]}: line is longer than 512 characters", "the lines")
-    has(out, r"sequence gaps: 0 \(0 records missing\)", "no record lost")
+    has(out, r"sequence gaps: 0 \(0 records missing", "no record lost")
     with open(w("malformed_bus.json")) as f:
         j = json.load(f)
     check(j["malformed_lines"] == 4 and [m["line"] for m in j["malformed"]] == numbers,
@@ -604,19 +604,19 @@ def canlog_skips_and_reports_malformed_lines():
 @probe
 def canlog_reports_swapped_records_as_out_of_order():
     lines = bus_lines()
-    # Records are six classic frames each on ids 0x110..0x115; swap records 50 and 51.
+    # Records are seven classic frames each on ids 0x110..0x116; swap records 50 and 51.
     rec_starts = [k for k, ln in enumerate(lines) if re.search(r" 110#", ln)]
     a, b = rec_starts[50], rec_starts[51]
     c = rec_starts[52]
-    rec_a = [ln for ln in lines[a:b] if re.search(r" 11[0-5]#", ln)]
-    rec_b = [ln for ln in lines[b:c] if re.search(r" 11[0-5]#", ln)]
-    others = [ln for ln in lines[a:c] if not re.search(r" 11[0-5]#", ln)]
-    check(len(rec_a) == 6 and len(rec_b) == 6, "six frames a record")
+    rec_a = [ln for ln in lines[a:b] if re.search(r" 11[0-6]#", ln)]
+    rec_b = [ln for ln in lines[b:c] if re.search(r" 11[0-6]#", ln)]
+    others = [ln for ln in lines[a:c] if not re.search(r" 11[0-6]#", ln)]
+    check(len(rec_a) == 7 and len(rec_b) == 7, "seven frames a record")
     swapped = lines[:a] + rec_b + rec_a + others + lines[c:]
     p = w("swapped_bus.log")
     write(p, "\n".join(swapped) + "\n")
     rc, out, err = run("rlg-canlog", "--log", p, "-o", w("swapped_bus.csv"), "--summary", w("swapped_bus.json"), expect=0)
-    has(out, r"sequence gaps: 0 \(0 records missing\)", "not reported missing")
+    has(out, r"sequence gaps: 0 \(0 records missing", "not reported missing")
     has(out, r"out of order: 1 records arrived after a later one and were put back in their place: 50 after 51", "as such")
     with open(w("swapped_bus.json")) as f:
         j = json.load(f)

@@ -52,14 +52,13 @@ def read_records(path):
 def decode_log(db, path, fs):
     """Records from the log, as the CSV prints them."""
     out, partial = [], {}
-    seq_hi = 0
-    last = None
     for msg in can.CanutilsLogReader(path):
         assert frame_crc_ok(msg), f"CRC-8 mismatch in {msg}"
         m = db.get_message_by_frame_id(msg.arbitration_id)
         raw = m.decode(msg.data, decode_choices=False, scaling=False)
         scaled = m.decode(msg.data, decode_choices=False, scaling=True)
         if m.name == "RLG_RECORD_FD":
+            assert raw["ProtocolVersion"] == 2, raw["ProtocolVersion"]
             rec = {k: raw[k] for k in ("G", "X", "Y", "Z", "EndSample", "Sequence", "Status", "Crossings")}
             rec["scaled_G"] = scaled["G"]
             out.append(rec)
@@ -75,14 +74,10 @@ def decode_log(db, path, fs):
         elif m.name == "RLG_RECORD_INFO":
             partial["Status"] = raw["Status"]
             partial["Crossings"] = raw["Crossings"]
-            partial["Sequence"] = raw["SequenceMid"] * 256 + counter
+        elif m.name == "RLG_RECORD_SEQUENCE":
+            assert raw["ProtocolVersion"] == 2, raw["ProtocolVersion"]
+            partial["Sequence"] = raw["SequenceHigh"] * 256 + counter
         if len(partial) == 10:  # counter + 9 fields
-            seq = partial["Sequence"] + (seq_hi << 24)
-            if last is not None and seq + (1 << 23) < last:
-                seq_hi += 1
-                seq += 1 << 24
-            partial["Sequence"] = seq
-            last = seq
             out.append(partial)
             partial = {}
     return out
@@ -156,6 +151,28 @@ def main():
         except AssertionError as e:
             print(f"FAIL: {name}: {e!r}")
             failed += 1
+    # The 32-bit status word and the protocol version, where the firmware puts
+    # them (can_protocol.cpp): a status with bits 16 and 18 set, packed as
+    # the firmware's layout says, decodes whole in both formats.
+    try:
+        status = 0x00050801
+        info = db.get_message_by_name("RLG_RECORD_INFO")
+        d = info.decode(struct.pack("<IH", status, 1437) + b"\x07\x00", decode_choices=False, scaling=False)
+        assert d["Status"] == status and d["Crossings"] == 1437, d
+        seq = db.get_message_by_name("RLG_RECORD_SEQUENCE")
+        d = seq.decode(struct.pack("<I", 0x123456 | (2 << 24)) + b"\x00\x00\x07\x00", decode_choices=False, scaling=False)
+        assert d["SequenceHigh"] == 0x123456 and d["ProtocolVersion"] == 2, d
+        fd = db.get_message_by_name("RLG_RECORD_FD")
+        assert fd.length == 64, fd.length
+        body = bytes(32) + bytes(6) + struct.pack("<IIH", 0x01020304, status, 1437) + bytes([2]) + bytes(15)
+        d = fd.decode(body, decode_choices=False, scaling=False)
+        assert d["Sequence"] == 0x01020304 and d["Status"] == status and d["ProtocolVersion"] == 2, d
+        assert db.version == "rlg-lockin 2", db.version
+        print("ok: 32-bit status and protocol version 2")
+        passed += 1
+    except AssertionError as e:
+        print(f"FAIL: layout: {e!r}")
+        failed += 1
     # The command side: cantools encodes SetA like the firmware documents.
     try:
         m = db.get_message_by_name("RLG_COMMAND")

@@ -133,7 +133,7 @@ def test_rlg_run():
     with open(log) as f:
         text = f.read()
     check(text.endswith("\n"), "the candump log ends on a whole line")
-    check(len(text.split("\n")) - 1 == 6 * len(body), f"{len(text.split(chr(10))) - 1} lines for {len(body)} records")
+    check(len(text.split("\n")) - 1 == 7 * len(body), f"{len(text.split(chr(10))) - 1} lines for {len(body)} records")
     # rlg-canlog reads the log back to the same records, with nothing malformed or missing.
     back = os.path.join(d, "back.csv")
     p = subprocess.run([exe("rlg-canlog"), "--log", log, "-o", back, "--summary", os.path.join(d, "back.json")],
@@ -224,7 +224,7 @@ def test_rlg_canlog():
     c = Child([exe("rlg-canlog"), "--log", fifo, "-o", out, "--candump-out", copy, "--summary", summary, "-q"])
     whole = 60  # records sent whole, then half of the next one; the writer stays open (candump still running)
     wr = open(fifo, "w")
-    wr.write("\n".join(lines[:6 * whole + 3]) + "\n")
+    wr.write("\n".join(lines[:7 * whole + 3]) + "\n")
     wr.flush()
     # Something produced: the copy of the traffic has passed its first 8 kB buffer.
     c.wait_for(lambda: temp_size(d, "copy.log") >= 8192, "8 kB of the candump copy")
@@ -249,12 +249,12 @@ def test_rlg_canlog():
     check(body == records(src_csv)[:whole], f"{len(body)} records kept, not the first {whole} sent")
     with open(copy) as f:
         text = f.read()
-    check(text.endswith("\n") and text.split("\n")[:-1] == lines[:6 * whole + 3], "the copy is every line received, whole")
+    check(text.endswith("\n") and text.split("\n")[:-1] == lines[:7 * whole + 3], "the copy is every line received, whole")
     with open(summary) as f:
         s = json.load(f)
     check(s["interrupted"] == "SIGINT" and s["incomplete_records"] == 1 and s["records"] == whole, f"summary: {s}")
     no_temp_files(d)
-    return f"{whole} records and {6 * whole + 3} lines kept, the half record counted incomplete"
+    return f"{whole} records and {7 * whole + 3} lines kept, the half record counted incomplete"
 
 
 TESTS = {"rlg-run": test_rlg_run, "rlg-sim": test_rlg_sim, "rlg-paper": test_rlg_paper, "rlg-canlog": test_rlg_canlog}

@@ -113,44 +113,43 @@ TEST_F(FdcanTest, FdFrameElementWithBitRateSwitch) {
   f.flags = fw::can::kFlagFd | fw::can::kFlagBrs;
   ASSERT_EQ(can.send(f), SendResult::Sent);
   const std::uint32_t e = canram::kTxFifo;
-  EXPECT_EQ(ram(e + 4), (14U << 16) | fdcan::kT1Fdf | fdcan::kT1Brs);  // DLC 14 = 48 bytes
-  EXPECT_EQ(ram(e + 8 + 44), 0x3F3E'3D3CU);                            // last data word
+  EXPECT_EQ(ram(e + 4), (15U << 16) | fdcan::kT1Fdf | fdcan::kT1Brs);  // DLC 15 = 64 bytes
+  EXPECT_EQ(ram(e + 8 + 60), 0x4F4E'4D4CU);                            // last data word
 }
 
 TEST_F(FdcanTest, FdFrameOnAClassicControllerIsDroppedAndCounted) {
   ASSERT_EQ(can.init({}, 10), FdcanStatus::Ok);
-  fw::can::TxQueue q{};
-  Frame fd = classic(fw::can::kIdRecordFd, 48);
+  auto q = std::make_unique<fw::can::TxQueue>();
+  Frame fd = classic(fw::can::kIdRecordFd, 64);
   fd.flags = fw::can::kFlagFd;
   const Frame ok = classic(0x111, 8);
-  fw::can::tx_push(q, &fd, 1);
-  fw::can::tx_push(q, &ok, 1);
-  EXPECT_EQ(can.pump_tx(q), 1U);
+  fw::can::tx_push(*q, &fd, 1);
+  fw::can::tx_push(*q, &ok, 1);
+  EXPECT_EQ(can.pump_tx(*q), 1U);
   EXPECT_EQ(can.counters().tx_invalid, 1U);
-  EXPECT_EQ(q.count, 0U);
+  EXPECT_EQ(fw::can::tx_frames_waiting(*q), 0U);
 }
 
 TEST_F(FdcanTest, FullTxFifoLeavesFramesQueued) {
   ASSERT_EQ(can.init({}, 10), FdcanStatus::Ok);
-  fw::can::TxQueue q{};
-  Frame frames[7];
-  for (std::uint32_t i = 0; i < 7; ++i) frames[i] = classic(0x110 + i, 8);
-  ASSERT_TRUE(fw::can::tx_push(q, frames, 7));
+  auto q = std::make_unique<fw::can::TxQueue>();
+  fw::can::tx_clear(*q, fw::can::FrameFormat::Classic);
+  ASSERT_TRUE(fw::can::tx_push_record(*q, fw::OutputRecord{}, fw::can::NodeStatus{}, 0));  // 7 frames + NODE_STATUS
   tx_free = 0;
   const std::size_t before = bus.log.size();
-  EXPECT_EQ(can.pump_tx(q), 0U);
-  EXPECT_EQ(q.count, 7U);                  // nothing lost
+  EXPECT_EQ(can.pump_tx(*q), 0U);
+  EXPECT_EQ(fw::can::tx_frames_waiting(*q), 8U);  // nothing lost
   EXPECT_EQ(bus.log.size(), before);       // nothing written: no element, no TXBAR
   EXPECT_EQ(can.counters().tx_fifo_full, 1U);
   tx_free = 2;                             // the bus took two
-  EXPECT_EQ(can.pump_tx(q), 2U);
-  EXPECT_EQ(q.count, 5U);
+  EXPECT_EQ(can.pump_tx(*q), 2U);
+  EXPECT_EQ(fw::can::tx_frames_waiting(*q), 6U);
   Frame next;
-  ASSERT_TRUE(fw::can::tx_peek(q, next));
+  ASSERT_TRUE(fw::can::tx_peek(*q, next));
   EXPECT_EQ(next.id, 0x112U);              // in order: the third frame is next
   tx_free = 32;
-  EXPECT_EQ(can.pump_tx(q), 5U);
-  EXPECT_EQ(can.counters().tx_frames, 7U);
+  EXPECT_EQ(can.pump_tx(*q), 6U);
+  EXPECT_EQ(can.counters().tx_frames, 8U);
 }
 
 class FdcanNodeTest : public FdcanTest {
@@ -200,7 +199,7 @@ TEST_F(FdcanNodeTest, ReceivedCommandReachesTheNodeAndItsAckGoesOut) {
   EXPECT_TRUE(node->staged_a);
   EXPECT_EQ(node->staged_a_q40, 12345);
   EXPECT_EQ(node->commands_accepted, 1U);
-  ASSERT_EQ(node->tx.count, 1U);
+  ASSERT_EQ(fw::can::tx_frames_waiting(node->tx), 1U);
   EXPECT_EQ(can.pump_tx(node->tx), 1U);
   const std::uint32_t e = canram::kTxFifo;
   EXPECT_EQ(ram(e) >> 18, fw::can::kIdAck);
@@ -232,7 +231,7 @@ TEST_F(FdcanNodeTest, FramesOfOthersAreIgnored) {
   deliver(classic(0x140, 8), /*extended=*/true);
   EXPECT_EQ(can.pump_rx(*node), 2U);
   EXPECT_EQ(node->commands_accepted + node->commands_refused, 0U);
-  EXPECT_EQ(node->tx.count, 0U);
+  EXPECT_EQ(fw::can::tx_frames_waiting(node->tx), 0U);
 }
 
 TEST_F(FdcanNodeTest, RxFifoOverflowIsCounted) {

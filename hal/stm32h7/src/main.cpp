@@ -38,7 +38,7 @@ KickPolicy g_watchdog;
 BlockProcessor g_block;
 std::uint32_t g_reset_flags;  ///< RCC_RSR at boot (IWDG1RSTF: the watchdog reset the board); for a debugger
 
-// AXI SRAM: whatever a DMA stream touches, and the node's 18 KB frame queue.
+// AXI SRAM: whatever a DMA stream touches, and the node's 66 KB queue of records.
 [[gnu::section(".axisram_data")]] fw::can::NodeState g_node;
 [[gnu::section(".axisram_data"), gnu::aligned(32)]] std::uint8_t g_tx_pattern[board::kTransferBytes] = {
     rlg::hal::wire::kOpReadBlock};

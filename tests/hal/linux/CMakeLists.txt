@@ -74,7 +74,7 @@ if(TARGET rlg-gyrod)
   add_test(NAME rlg_gyrod.check_shipped_config
            COMMAND rlg-gyrod --check-config -c ${PROJECT_SOURCE_DIR}/host_tools/rlg-gyrod/packaging/rlg-gyrod.json)
   set_tests_properties(rlg_gyrod.check_shipped_config PROPERTIES
-    PASS_REGULAR_EXPRESSION "\"interface\": \"can0\".*bus load: 9\\.5 % of the CAN bus at 1000000 bit/s \\(100 records/s")
+    PASS_REGULAR_EXPRESSION "\"interface\": \"can0\".*bus load: 10\\.8 % of the CAN bus at 1000000 bit/s \\(100 records/s")
   # Exit code 2 and the field named, with the option it came from.
   add_test(NAME rlg_gyrod.bad_option_value
            COMMAND sh -c "$<TARGET_FILE:rlg-gyrod> --bits 20 2>&1; test $? -eq 2")
@@ -97,7 +97,7 @@ if(TARGET rlg-gyrod)
   add_test(NAME rlg_gyrod.missing_spidev
            COMMAND sh -c "$<TARGET_FILE:rlg-gyrod> --spi-device ${out}/spidev9.9 -r 1000 2>&1; test $? -eq 3")
   set_tests_properties(rlg_gyrod.missing_spidev PROPERTIES
-    PASS_REGULAR_EXPRESSION "<4>records take 94\\.5 % of the CAN bus.*<3>ADC: .*spidev9\\.9: open: No such file or directory")
+    PASS_REGULAR_EXPRESSION "<4>records take 108\\.0 % of the CAN bus.*<3>ADC: .*spidev9\\.9: open: No such file or directory")
   get_property(variants GLOBAL PROPERTY RLG_GPIOD_VARIANTS)
   foreach(v IN LISTS variants)
     if(TARGET rlg-gyrod-gpiod${v})

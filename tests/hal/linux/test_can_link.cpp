@@ -32,14 +32,16 @@ can::Frame frame(std::uint32_t id, std::uint8_t tag) {
   return f;
 }
 
-/// Push one "record" of `n` frames tagged with its number.
-bool push_record(can::TxQueue& q, std::uint8_t tag, std::uint32_t n = 7) {
-  can::Frame fs[8];
-  for (std::uint32_t i = 0; i < n; ++i) {
-    fs[i] = frame(0x110 + i, tag);
-    fs[i].data[1] = static_cast<std::uint8_t>(i);
+/// A classic record goes out as 8 frames: 0x110..0x116, then its NODE_STATUS.
+constexpr std::uint32_t kFramesPerRecord = 8;
+
+/// Frame `i` of what was sent is frame i % 8 of the record with sequence i / 8.
+void expect_frame(const can::Frame& f, std::size_t i) {
+  const std::size_t k = i % kFramesPerRecord;
+  EXPECT_EQ(f.id, k < 7 ? 0x110U + k : can::kIdNodeStatus) << i;
+  if (k < 7) {
+    EXPECT_EQ(f.data[6], i / kFramesPerRecord) << "counter byte: the record's sequence, frame " << i;
   }
-  return can::tx_push(q, fs, n);
 }
 
 struct Rig {
@@ -49,50 +51,54 @@ struct Rig {
   std::unique_ptr<can::TxQueue> q = std::make_unique<can::TxQueue>();
   std::vector<can::Frame> received;
   CanLink::FrameHandler handler = [this](const can::Frame& f) { received.push_back(f); };
-  std::uint64_t made = 0;
+  std::uint64_t made = 0;  ///< frames
 
   Rig() : link(port, CanLinkConfig{}, clock) {
     std::string e;
     EXPECT_TRUE(link.open(e)) << e;
+    can::tx_clear(*q, can::FrameFormat::Classic);
   }
-  void record(std::uint8_t tag) {
-    push_record(*q, tag);
-    made += 7;
+  /// Queue the record with sequence `seq` (as the node does).
+  void record(std::uint32_t seq) {
+    rlg::fw::OutputRecord r{};
+    r.sequence = seq;
+    can::tx_push_record(*q, r, can::NodeStatus{}, 0);
+    made += kFramesPerRecord;
   }
-  std::uint64_t accounted() const { return port.sent.size() + q->dropped_frames + q->count; }
+  std::uint64_t waiting() const { return can::tx_frames_waiting(*q); }
+  std::uint64_t accounted() const {
+    return port.sent.size() + q->dropped_frames + q->dropped_records * kFramesPerRecord + waiting();
+  }
 };
 
 TEST(CanLink, SendsEverythingInOrder) {
   Rig r;
-  for (std::uint8_t i = 0; i < 5; ++i) r.record(i);
+  for (std::uint32_t i = 0; i < 5; ++i) r.record(i);
   r.link.pump(*r.q, r.handler);
-  ASSERT_EQ(r.port.sent.size(), 35U);
-  for (std::size_t i = 0; i < 35; ++i) {
-    EXPECT_EQ(r.port.sent[i].data[0], i / 7);
-    EXPECT_EQ(r.port.sent[i].data[1], i % 7);
-  }
-  EXPECT_EQ(r.q->count, 0U);
-  EXPECT_EQ(r.link.counters().frames_sent, 35U);
+  ASSERT_EQ(r.port.sent.size(), 40U);
+  for (std::size_t i = 0; i < 40; ++i) expect_frame(r.port.sent[i], i);
+  EXPECT_EQ(r.waiting(), 0U);
+  EXPECT_EQ(r.link.counters().frames_sent, 40U);
   EXPECT_FALSE(r.link.had_outage());
 }
 
 TEST(CanLink, EnobufsKeepsTheFrameQueuedAndRetriesNextPump) {
   Rig r;
-  for (std::uint8_t i = 0; i < 3; ++i) r.record(i);
+  for (std::uint32_t i = 0; i < 3; ++i) r.record(i);
   // The device queue takes 10 frames per pump (txqueuelen 10, a slow bus).
   int budget = 10;
   r.port.send_result = [&](const can::Frame&) { return budget-- > 0 ? 0 : ENOBUFS; };
   r.link.pump(*r.q, r.handler);
   EXPECT_EQ(r.port.sent.size(), 10U);
-  EXPECT_EQ(r.q->count, 11U) << "the refused frame stays queued";
+  EXPECT_EQ(r.waiting(), 14U) << "the refused frame stays queued";
   EXPECT_EQ(r.link.counters().enobufs, 1U);
   EXPECT_EQ(r.link.state(), LinkState::Up) << "ENOBUFS is flow control, not an outage";
   budget = 10;
   r.link.pump(*r.q, r.handler);
   budget = 10;
   r.link.pump(*r.q, r.handler);
-  ASSERT_EQ(r.port.sent.size(), 21U);
-  for (std::size_t i = 0; i < 21; ++i) EXPECT_EQ(r.port.sent[i].data[0] * 7 + r.port.sent[i].data[1], static_cast<int>(i));
+  ASSERT_EQ(r.port.sent.size(), 24U);
+  for (std::size_t i = 0; i < 24; ++i) expect_frame(r.port.sent[i], i);
   EXPECT_EQ(r.q->dropped_frames, 0U);
 }
 
@@ -102,14 +108,14 @@ TEST(CanLink, InterfaceDownQueuesThenDropsWholeRecordsThenRecovers) {
   r.port.send_result = [&](const can::Frame&) { return down ? ENETDOWN : 0; };
   r.record(0);
   r.link.pump(*r.q, r.handler);
-  ASSERT_EQ(r.port.sent.size(), 7U);
-  // ip link set can0 down, for 2 s, with a record every 10 ms and a pump
-  // every 256 us (one ADC block).
+  ASSERT_EQ(r.port.sent.size(), 8U);
+  // ip link set can0 down, for 12 s, with a record every 10 ms and a pump
+  // every 256 us (one ADC block): 1,200 records.
   down = true;
   int sends_while_down = 0;
-  std::uint8_t tag = 1;
-  for (int block = 0; block < 7812; ++block) {
-    if (block % 39 == 0) r.record(tag++);
+  std::uint32_t seq = 1;
+  for (int block = 0; block < 46'875; ++block) {
+    if (block % 39 == 0) r.record(seq++);
     const int before = r.port.sends;
     r.link.pump(*r.q, r.handler);
     sends_while_down += r.port.sends - before;
@@ -119,28 +125,27 @@ TEST(CanLink, InterfaceDownQueuesThenDropsWholeRecordsThenRecovers) {
   EXPECT_TRUE(r.link.had_outage());
   EXPECT_EQ(r.link.counters().netdown, 1U);
   // Probed at the back-off: after 10, 20, 40, 80, 160 ms, then every 200 ms:
-  // 14 tries in 2 s, not one per block (7812).
-  EXPECT_LE(sends_while_down, 15);
-  EXPECT_GE(sends_while_down, 13);
-  // The queue (256 frames) holds 36 records of 7; the rest were dropped whole.
-  EXPECT_EQ(r.q->count, 36U * 7);
-  EXPECT_EQ(r.q->dropped_frames % 7, 0U);
-  EXPECT_GT(r.q->dropped_frames, 0U);
+  // 5 + 58 tries in 12 s, not one per block (46,875).
+  EXPECT_LE(sends_while_down, 65);
+  EXPECT_GE(sends_while_down, 63);
+  // The queue holds 1,024 records; the rest were dropped whole.
+  EXPECT_EQ(r.q->record_count, can::TxQueue::kRecordCapacity);
+  EXPECT_EQ(r.q->dropped_records, seq - 1 - can::TxQueue::kRecordCapacity);
+  EXPECT_EQ(r.q->dropped_frames, 0U);
   EXPECT_EQ(r.accounted(), r.made);
   // Back up: the next probe sends, the queue drains, records go on.
   down = false;
-  for (int block = 0; block < 4000 && r.q->count > 0; ++block) {
+  for (int block = 0; block < 4000 && r.waiting() > 0; ++block) {
     r.link.pump(*r.q, r.handler);
     r.clock.advance(256us);
   }
-  EXPECT_EQ(r.q->count, 0U);
+  EXPECT_EQ(r.waiting(), 0U);
   EXPECT_EQ(r.link.state(), LinkState::Up);
   EXPECT_EQ(r.link.counters().recoveries, 1U);
   EXPECT_EQ(r.accounted(), r.made);
   // What was sent after the outage starts with the oldest queued record, whole.
-  ASSERT_GT(r.port.sent.size(), 7U);
-  EXPECT_EQ(r.port.sent[7].data[0], 1);
-  EXPECT_EQ(r.port.sent[7].data[1], 0);
+  ASSERT_GT(r.port.sent.size(), 16U);
+  for (std::size_t i = 8; i < 16; ++i) expect_frame(r.port.sent[i], i);
 }
 
 TEST(CanLink, VanishedInterfaceIsReopenedByName) {
@@ -153,7 +158,7 @@ TEST(CanLink, VanishedInterfaceIsReopenedByName) {
   r.link.pump(*r.q, r.handler);
   EXPECT_EQ(r.link.state(), LinkState::Closed);
   EXPECT_FALSE(r.port.is_open()) << "the socket of a gone interface is closed";
-  EXPECT_EQ(r.q->count, 7U) << "the frame that failed is still queued";
+  EXPECT_EQ(r.waiting(), 8U) << "the frame that failed is still queued";
   const int opens = r.port.opens;
   for (int i = 0; i < 100; ++i) {
     r.link.pump(*r.q, r.handler);
@@ -168,8 +173,8 @@ TEST(CanLink, VanishedInterfaceIsReopenedByName) {
   }
   EXPECT_EQ(r.link.state(), LinkState::Up);
   r.link.pump(*r.q, r.handler);
-  EXPECT_EQ(r.q->count, 0U);
-  EXPECT_EQ(r.port.sent.size(), 7U);
+  EXPECT_EQ(r.waiting(), 0U);
+  EXPECT_EQ(r.port.sent.size(), 8U);
   EXPECT_EQ(r.link.counters().gone, 1U);
   EXPECT_GE(r.link.counters().reopen_failures, 2U);
 }
@@ -190,7 +195,7 @@ TEST(CanLink, BusOffFromAnErrorFrameUntilTheControllerRestarts) {
   r.record(1);
   r.record(2);
   r.link.pump(*r.q, r.handler);
-  EXPECT_EQ(r.q->count, 4U);
+  EXPECT_EQ(r.waiting(), 6U);
   CanRx restarted;
   restarted.error_frame = true;
   restarted.error_class = can_err::kRestarted;
@@ -198,7 +203,7 @@ TEST(CanLink, BusOffFromAnErrorFrameUntilTheControllerRestarts) {
   budget = 100;
   r.link.pump(*r.q, r.handler);
   EXPECT_EQ(r.link.state(), LinkState::Up);
-  EXPECT_EQ(r.q->count, 0U);
+  EXPECT_EQ(r.waiting(), 0U);
   EXPECT_EQ(r.link.counters().busoff, 1U);
   EXPECT_EQ(r.link.counters().recoveries, 1U);
   EXPECT_EQ(r.link.counters().rx_error_frames, 2U);
@@ -206,12 +211,12 @@ TEST(CanLink, BusOffFromAnErrorFrameUntilTheControllerRestarts) {
 
 TEST(CanLink, RefusedFrameIsDroppedAndCountedNotRetriedForever) {
   Rig r;
-  r.port.send_result = [&](const can::Frame& f) { return f.data[1] == 3 ? EINVAL : 0; };
+  r.port.send_result = [&](const can::Frame& f) { return f.id == can::kIdZ ? EINVAL : 0; };
   r.record(0);
   r.link.pump(*r.q, r.handler);
-  EXPECT_EQ(r.port.sent.size(), 6U);
-  EXPECT_EQ(r.q->count, 0U);
-  EXPECT_EQ(r.q->dropped_frames, 1U) << "reported in the node status as a drop";
+  EXPECT_EQ(r.port.sent.size(), 7U);
+  EXPECT_EQ(r.waiting(), 0U);
+  EXPECT_EQ(r.q->dropped_frames, 1U) << "reported in the node status (frames_dropped)";
   EXPECT_EQ(r.link.counters().frames_refused, 1U);
   EXPECT_EQ(r.accounted(), r.made);
   EXPECT_NE(r.link.last_error().find("frame 0x113 refused: Invalid argument"), std::string::npos) << r.link.last_error();
@@ -238,10 +243,10 @@ TEST(CanLink, FlushGivesUpAtTheDeadline) {
   const auto t0 = r.clock.now();
   EXPECT_FALSE(r.link.flush(*r.q, t0 + 500ms));
   EXPECT_EQ(r.clock.now() - t0, 500ms);
-  EXPECT_EQ(r.q->count, 7U);
+  EXPECT_EQ(r.waiting(), 8U);
   r.port.send_result = nullptr;
   EXPECT_TRUE(r.link.flush(*r.q, r.clock.now() + 500ms));
-  EXPECT_EQ(r.port.sent.size(), 7U);
+  EXPECT_EQ(r.port.sent.size(), 8U);
 }
 
 TEST(CanLink, NodeCommandIsAnsweredThroughTheLink) {
@@ -296,20 +301,20 @@ TEST(SocketCanWire, FdFrameWithBitRateSwitch) {
   f.id = can::kIdRecordFd;
   f.len = can::kRecordFdLength;
   f.flags = can::kFlagFd | can::kFlagBrs;
-  for (int i = 0; i < 48; ++i) f.data[i] = static_cast<std::uint8_t>(i * 3);
+  for (int i = 0; i < 64; ++i) f.data[i] = static_cast<std::uint8_t>(i * 3);
   std::uint8_t buf[CANFD_MTU];
   ASSERT_EQ(to_wire(f, buf), CANFD_MTU);
   canfd_frame cf;
   std::memcpy(&cf, buf, CANFD_MTU);
   EXPECT_EQ(cf.can_id, can::kIdRecordFd);
-  EXPECT_EQ(cf.len, 48);
+  EXPECT_EQ(cf.len, 64);
   EXPECT_EQ(cf.flags & CANFD_BRS, CANFD_BRS);
-  EXPECT_EQ(cf.data[47], 141);
+  EXPECT_EQ(cf.data[63], 189);
   CanRx back;
   ASSERT_TRUE(from_wire(buf, CANFD_MTU, back));
   EXPECT_EQ(back.frame.flags, can::kFlagFd | can::kFlagBrs);
-  EXPECT_EQ(back.frame.len, 48);
-  EXPECT_EQ(0, std::memcmp(back.frame.data, f.data, 48));
+  EXPECT_EQ(back.frame.len, 64);
+  EXPECT_EQ(0, std::memcmp(back.frame.data, f.data, 64));
   // A received frame from a node in error-passive state carries ESI (and
   // the kernel's FDF mark, which is not a flag of ours).
   cf.flags = CANFD_ESI | CANFD_FDF;

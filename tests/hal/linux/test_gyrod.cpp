@@ -149,14 +149,14 @@ TEST(Gyrod, RecordsOnTheBusEqualAnInProcessRunBitForBit) {
   EXPECT_EQ(run.rc, kExitOk);
   ASSERT_EQ(run.bus_records.size(), direct.size());
   for (std::size_t i = 0; i < direct.size(); ++i) expect_same(run.bus_records[i], direct[i], "record " + std::to_string(i));
-  // Six record frames and a NODE_STATUS per record, nothing else.
-  EXPECT_EQ(run.sent.size(), 7 * direct.size());
+  // Seven record frames and a NODE_STATUS per record, nothing else.
+  EXPECT_EQ(run.sent.size(), 8 * direct.size());
   ASSERT_EQ(run.statuses.size(), direct.size());
-  EXPECT_EQ(run.statuses.back().can_drops, 0);
+  EXPECT_EQ(run.statuses.back().records_dropped, 0);
   EXPECT_EQ(run.statuses.back().adc_lost_blocks, 0);
   EXPECT_EQ(run.statuses.back().flags & can::node_flags::kBusRecovered, 0);
   EXPECT_EQ(run.summary.adc.lost_blocks + run.summary.adc.crc_errors + run.summary.adc.sample_gaps, 0U);
-  EXPECT_EQ(run.summary.can_dropped_frames, 0U);
+  EXPECT_EQ(run.summary.can_dropped_records + run.summary.can_dropped_frames, 0U);
   EXPECT_TRUE(run.log_has("stopped (end of data)")) << "why it stopped";
   // The CSV is rlg-run's: the same lines, and the project's reader takes it.
   const rlg::host::RecordsFile rf = rlg::host::read_records(cfg.records);
@@ -216,38 +216,71 @@ TEST(Gyrod, OverrunIsFlaggedAndReportedInTheNodeStatus) {
   EXPECT_TRUE(run.log_has("2 block(s) lost")) << "the operator is told";
 }
 
-TEST(Gyrod, InterfaceDownDropsWholeRecordsCountsThemAndRecovers) {
+/// ip link set vcan0 down from `from` to `until` of stream time.
+void interface_down(Rig& rig, std::chrono::milliseconds from, std::chrono::milliseconds until) {
+  const auto t0 = rig.clock.now();
+  rig.port.send_result = [&rig, t0, from, until](const can::Frame&) {
+    const auto t = rig.clock.now() - t0;
+    return t >= from && t < until ? ENETDOWN : 0;
+  };
+}
+
+TEST(Gyrod, InterfaceDownForLessThanTheQueueLosesNoRecord) {
   const rlg::sim::Scenario s = paper(2.0);
   GyrodConfig cfg = base_config();
   const auto direct = run_direct(s, cfg);
   Rig rig(s);
-  const auto t0 = rig.clock.now();
-  // ip link set vcan0 down from 0.5 s to 1.2 s of stream time.
-  rig.port.send_result = [&](const can::Frame&) {
-    const auto t = rig.clock.now() - t0;
-    return t >= 500ms && t < 1200ms ? ENETDOWN : 0;
-  };
+  interface_down(rig, 500ms, 1200ms);  // 70 records wait
   const Outcome run = rig.run(cfg);
   EXPECT_EQ(run.rc, kExitOk);
   EXPECT_EQ(run.summary.can.netdown, 1U);
   EXPECT_EQ(run.summary.can.recoveries, 1U);
-  // 0.7 s at 100 records/s = 70 records; the queue holds 36 of them.
-  const std::uint64_t dropped = run.summary.can_dropped_frames;
-  RecordProperty("records_dropped", static_cast<int>(dropped / 7));
-  EXPECT_EQ(dropped % 7, 0U) << "whole records";
-  // The link probes every 10, 20, 40, ... 200 ms: back within 0.2 s of the interface.
-  EXPECT_GE(dropped / 7, 70U - 36U - 2U);
-  EXPECT_LE(dropped / 7, 70U - 36U + 22U);
-  // Every frame made is sent or dropped.
-  EXPECT_EQ(run.sent.size() + dropped + run.summary.can_queued_at_exit, 7 * direct.size());
-  // What arrived is bit-exact; what is missing is a sequence gap of the dropped count.
-  ASSERT_EQ(run.bus_records.size() + dropped / 7, direct.size());
-  for (const auto& r : run.bus_records) expect_same(r, direct[r.sequence], "record " + std::to_string(r.sequence));
-  // The status frames after the outage say so.
-  EXPECT_EQ(run.statuses.back().can_drops, dropped);
+  EXPECT_EQ(run.summary.can_dropped_records, 0U);
+  ASSERT_EQ(run.bus_records.size(), direct.size()) << "every record reached the bus";
+  for (std::size_t i = 0; i < direct.size(); ++i) expect_same(run.bus_records[i], direct[i], "record " + std::to_string(i));
   EXPECT_EQ(run.statuses.back().flags & can::node_flags::kBusRecovered, can::node_flags::kBusRecovered);
   EXPECT_TRUE(run.log_has("CAN vcan0 down"));
   EXPECT_TRUE(run.log_has("CAN vcan0 is back up"));
+  EXPECT_FALSE(run.log_has("CAN transmit queue full"));
+}
+
+TEST(Gyrod, InterfaceDownForLongerDropsWholeRecordsCountsFlagsAndNamesThem) {
+  const rlg::sim::Scenario s = paper(3.0);
+  GyrodConfig cfg = base_config();
+  cfg.output_rate_hz = 1000;
+  const auto direct = run_direct(s, cfg);
+  Rig rig(s);
+  interface_down(rig, 500ms, 2000ms);  // at 1000 records/s: 1,500 records for a queue of 1,024
+  const Outcome run = rig.run(cfg);
+  EXPECT_EQ(run.rc, kExitOk);
+  EXPECT_EQ(run.summary.can.recoveries, 1U);
+  const std::uint64_t dropped = run.summary.can_dropped_records;
+  RecordProperty("records_dropped", static_cast<int>(dropped));
+  // The link probes every 10, 20, 40, ... 200 ms: back within 0.2 s of the interface.
+  EXPECT_GE(dropped, 1500U - 1024U - 2U);
+  EXPECT_LE(dropped, 1500U - 1024U + 202U);
+  // Every record made is on the bus or dropped whole; what arrived is
+  // bit-exact but the flag; the gap is one run, and the daemon names it.
+  ASSERT_EQ(run.bus_records.size() + dropped, direct.size());
+  std::size_t flagged = 0;
+  for (std::size_t i = 0; i < run.bus_records.size(); ++i) {
+    rlg::fw::OutputRecord r = run.bus_records[i];
+    const bool after_gap = i > 0 && r.sequence != run.bus_records[i - 1].sequence + 1;
+    EXPECT_EQ(after_gap, (r.status & rlg::fw::status_bits::kCanRecordsDropped) != 0) << r.sequence;
+    if (after_gap) {
+      ++flagged;
+      const std::uint32_t first = run.bus_records[i - 1].sequence + 1, last = r.sequence - 1;
+      EXPECT_EQ(last - first + 1, dropped);
+      EXPECT_TRUE(run.log_has(fmt::format("CAN transmit queue full: records {}..{} ({}) dropped; record {} carries "
+                                          "can_records_dropped",
+                                          first, last, dropped, r.sequence)));
+    }
+    r.status &= ~rlg::fw::status_bits::kCanRecordsDropped;
+    expect_same(r, direct[r.sequence], "record " + std::to_string(r.sequence));
+  }
+  EXPECT_EQ(flagged, 1U);
+  EXPECT_EQ(run.statuses.back().records_dropped, dropped) << "counted in NODE_STATUS";
+  EXPECT_EQ(run.sent.size() + run.summary.can_queued_at_exit, 8 * (direct.size() - dropped));
 }
 
 TEST(Gyrod, SigtermFlushesTheQueueAndExitsZero) {
@@ -278,7 +311,7 @@ TEST(Gyrod, SigtermFlushesTheQueueAndExitsZero) {
   EXPECT_GE(run.summary.records, 49U);
   EXPECT_TRUE(run.summary.flushed);
   EXPECT_EQ(run.summary.can_queued_at_exit, 0U);
-  EXPECT_EQ(run.sent.size(), 7 * run.summary.records) << "every record made went out, the last ones during the flush";
+  EXPECT_EQ(run.sent.size(), 8 * run.summary.records) << "every record made went out, the last ones during the flush";
   EXPECT_GT(run.summary.can.enobufs, 0U);
 }
 

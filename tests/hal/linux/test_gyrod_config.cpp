@@ -140,15 +140,15 @@ TEST(GyrodConfig, BusLoadOfTheRecordTraffic) {
   GyrodConfig c;
   c.can_bitrate = 1'000'000;
   c.output_rate_hz = 100;
-  // Six record frames and a NODE_STATUS, 135 bits each, 100 times a second.
-  EXPECT_NEAR(can_bus_load(c), 7 * 135 * 100 / 1e6, 1e-12);
+  // Seven record frames and a NODE_STATUS, 135 bits each, 100 times a second.
+  EXPECT_NEAR(can_bus_load(c), 8 * 135 * 100 / 1e6, 1e-12);
   c.output_rate_hz = 1000;
   c.can_bitrate = 500'000;
-  EXPECT_NEAR(can_bus_load(c), 7 * 135 * 1000 / 5e5, 1e-12);  // 189 %: the daemon warns
+  EXPECT_NEAR(can_bus_load(c), 8 * 135 * 1000 / 5e5, 1e-12);  // 216 %: the daemon warns
   c.can_fd = true;
   c.can_data_bitrate = 2'000'000;
-  // One 48-byte FD frame with BRS and a classic NODE_STATUS.
-  const double fd = 34 / 5e5 + 518 / 2e6 + 135 / 5e5;
+  // One 64-byte FD frame with BRS and a classic NODE_STATUS.
+  const double fd = 34 / 5e5 + 678 / 2e6 + 135 / 5e5;
   EXPECT_NEAR(can_bus_load(c), fd * 1000, 1e-12);
 }
 

@@ -36,7 +36,7 @@ foreach(kind classic fd)
                    --summary ${_out}/${kind}_summary.json)
   set_tests_properties(rlg_canlog.${kind}_log_to_csv PROPERTIES FIXTURES_REQUIRED canlog_logs
     FIXTURES_SETUP canlog_${kind}_csv
-    PASS_REGULAR_EXPRESSION "[0-9]+ records written to [^\n]*\n.*sequence gaps: 0 \\(0 records missing\\)\n  CRC errors: 0 in record frames, 0 in other frames; incomplete records: 0; wrong lengths: 0")
+    PASS_REGULAR_EXPRESSION "[0-9]+ records written to [^\n]*\n.*sequence gaps: 0 \\(0 records missing, 0 of them dropped by the gyro's queue and flagged\\)\n  CRC errors: 0 in record frames, 0 in other frames; incomplete records: 0; wrong lengths: 0")
   add_test(NAME rlg_canlog.${kind}_csv_equals_the_firmware_records
            COMMAND ${CMAKE_COMMAND} -DGOT=${_out}/${kind}.csv -DWANT=${_out}/${kind}_expected.csv -P ${_dir}/compare_records.cmake)
   set_tests_properties(rlg_canlog.${kind}_csv_equals_the_firmware_records PROPERTIES FIXTURES_REQUIRED canlog_${kind}_csv
@@ -56,7 +56,18 @@ set_tests_properties(rlg_canlog.csv_feeds_rlg_allan PROPERTIES FIXTURES_REQUIRED
 add_test(NAME rlg_canlog.damaged_log_reports_gaps_and_crc_errors
          COMMAND rlg-canlog --log ${_out}/damaged.log -o ${_out}/damaged.csv --summary ${_out}/damaged_summary.json)
 set_tests_properties(rlg_canlog.damaged_log_reports_gaps_and_crc_errors PROPERTIES FIXTURES_REQUIRED canlog_logs
-  PASS_REGULAR_EXPRESSION "sequence gaps: 4 \\(6 records missing\\): 20\\.\\.22, 100\\.\\.100, 150\\.\\.150, 200\\.\\.200\n  CRC errors: 2 in record frames, 1 in other frames; incomplete records: 2; wrong lengths: 0")
+  PASS_REGULAR_EXPRESSION "sequence gaps: 4 \\(6 records missing, 0 of them dropped by the gyro's queue and flagged\\): 20\\.\\.22, 100\\.\\.100, 150\\.\\.150, 200\\.\\.200\n  CRC errors: 2 in record frames, 1 in other frames; incomplete records: 2; wrong lengths: 0")
+
+# Records of a protocol version this rlg-canlog does not read are refused (not decoded as version 2's),
+# counted and named, exit 2; the records of version 2 before them are written.
+add_test(NAME rlg_canlog.unknown_protocol_version_is_refused COMMAND sh -c
+         "$<TARGET_FILE:rlg-canlog> --log ${_out}/version3.log -o ${_out}/version3.csv; echo exit=$?; grep -vc '^#' ${_out}/version3.csv")
+set_tests_properties(rlg_canlog.unknown_protocol_version_is_refused PROPERTIES FIXTURES_REQUIRED canlog_logs
+  PASS_REGULAR_EXPRESSION "rlg-canlog: [0-9]+ records of protocol version 3 refused: this rlg-canlog reads protocol version 2 only \\(firmware/can-protocol\\.md\\); they are not in the records\n.*exit=2\n201\n$")
+add_test(NAME rlg_canlog.protocol_version_1_log_is_refused COMMAND sh -c
+         "$<TARGET_FILE:rlg-canlog> --log ${_out}/version1.log -o ${_out}/version1.csv; echo exit=$?; grep -vc '^#' ${_out}/version1.csv")
+set_tests_properties(rlg_canlog.protocol_version_1_log_is_refused PROPERTIES FIXTURES_REQUIRED canlog_logs
+  PASS_REGULAR_EXPRESSION "rlg-canlog: 2[0-9][0-9] records of protocol version 1 \\(no RLG_RECORD_SEQUENCE frame, or a 48-byte FD frame\\) refused: this rlg-canlog reads protocol version 2 only[^\n]*\n.*exit=2\n1\n$")
 
 # Bad input: a malformed line is counted, listed with its line and column, and skipped (the six good
 # lines before it are read); wrong options say what is wrong.

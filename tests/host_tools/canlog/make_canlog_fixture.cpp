@@ -1,11 +1,13 @@
 // Writes the candump logs the rlg-canlog program tests read, from a real
 // firmware run (the firmware as a CAN node on the simulator), with the
 // records CSV they must decode to and the frames as JSON for python-can:
-//   classic.log, classic_expected.csv   3 s at 100 records/s, six classic frames + status per record
+//   classic.log, classic_expected.csv   3 s at 100 records/s, seven classic frames + status per record
 //   fd.log, fd_expected.csv             2 s at 100 records/s, one FD frame + status per record
 //   damaged.log                         classic.log with records 20-22 and 100 lost, a bit flipped in
 //                                       the X frame of records 150 and 200 and in the status of 40
 //   malformed.log                       six good lines, then a bad identifier on line 7
+//   version3.log                        classic.log with records 200 on of protocol version 3
+//   version1.log                        classic.log without its RLG_RECORD_SEQUENCE frames (as version 1 sent)
 //   frames.json                         every frame of classic.log and fd.log (id, flags, data, time)
 #include <cstdio>
 #include <filesystem>
@@ -90,6 +92,9 @@ int main(int argc, char** argv) {
     damaged.push_back(sf);
   }
   write_log(dir / "damaged.log", damaged);
+
+  write_log(dir / "version3.log", rlg::test::with_protocol_version(classic.bus, 200, 3));
+  write_log(dir / "version1.log", rlg::test::without_sequence_frames(classic.bus));
 
   {
     std::ofstream out(dir / "malformed.log");

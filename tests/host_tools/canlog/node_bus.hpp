@@ -111,4 +111,28 @@ inline std::vector<std::size_t> record_of_frames(const std::vector<StampedFrame>
   return out;
 }
 
+/// The frames with the records from `from_record` on saying protocol
+/// `version` (their RLG_RECORD_SEQUENCE changed and resealed).
+inline std::vector<StampedFrame> with_protocol_version(const std::vector<StampedFrame>& bus, std::size_t from_record,
+                                                       std::uint8_t version) {
+  const std::vector<std::size_t> rec_of = record_of_frames(bus);
+  std::vector<StampedFrame> out = bus;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    fw::can::Frame& f = out[i].frame;
+    if (f.id != fw::can::kIdRecordSequence || rec_of[i] < from_record) continue;
+    f.data[3] = version;
+    fw::can::seal(f, f.data[6]);
+  }
+  return out;
+}
+
+/// The frames as protocol version 1 sent them: no RLG_RECORD_SEQUENCE.
+inline std::vector<StampedFrame> without_sequence_frames(const std::vector<StampedFrame>& bus) {
+  std::vector<StampedFrame> out;
+  for (const auto& sf : bus) {
+    if (sf.frame.id != fw::can::kIdRecordSequence) out.push_back(sf);
+  }
+  return out;
+}
+
 }  // namespace rlg::test

@@ -5,6 +5,8 @@
 // commands wait for their own ACK and fail clearly on refusal or timeout.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <deque>
 #include <sstream>
@@ -67,7 +69,7 @@ TEST(CanlogDecoder, ClassicLogOfAFirmwareRunDecodesToTheSameRecordsAndCsv) {
   auto nbp = healthy_run(3.0, 100.0, can::FrameFormat::Classic);
   NodeBus& nb = *nbp;
   ASSERT_GE(nb.records.size(), 290u);
-  ASSERT_EQ(nb.bus.size(), nb.records.size() * 7) << "six record frames and a node status per record";
+  ASSERT_EQ(nb.bus.size(), nb.records.size() * 8) << "seven record frames and a node status per record";
   const Decoded d = decode_via_log(nb.bus, nb.fs());
   ASSERT_EQ(d.records.size(), nb.records.size());
   for (std::size_t i = 0; i < d.records.size(); ++i) {
@@ -82,7 +84,8 @@ TEST(CanlogDecoder, ClassicLogOfAFirmwareRunDecodesToTheSameRecordsAndCsv) {
   EXPECT_EQ(s.incomplete, 0u);
   EXPECT_EQ(s.bad_length, 0u);
   EXPECT_EQ(s.node_status_frames, nb.records.size());
-  EXPECT_EQ(s.can_drops, 0u);
+  EXPECT_EQ(s.records_dropped, 0u);
+  EXPECT_EQ(s.unknown_version_records + s.version1_records, 0u);
   EXPECT_EQ(s.other_frames, 0u);
   EXPECT_EQ(*s.first_sequence, 0u);
   EXPECT_EQ(*s.last_sequence, nb.records.size() - 1);
@@ -137,7 +140,10 @@ TEST(CanlogDecoder, InjectedGapsLostFramesAndCrcErrorsAreCountedExactly) {
   for (std::size_t i = 0; i < 6; ++i) {
     EXPECT_EQ(s.gap_list[i].first, want[i].first);
     EXPECT_EQ(s.gap_list[i].last, want[i].second);
+    EXPECT_FALSE(s.gap_list[i].node_dropped) << "lost on the way, not by the gyro's queue";
   }
+  EXPECT_EQ(s.missing_node_dropped, 0u);
+  EXPECT_EQ(s.version1_records, 0u) << "a version 2 record that lost a frame is incomplete, not version 1";
   EXPECT_EQ(s.records, nb.records.size() - s.missing_records);
   EXPECT_EQ(s.node_status_frames, nb.records.size() - 4 - 2);
   // The records that did arrive are exact.
@@ -149,25 +155,64 @@ TEST(CanlogDecoder, InjectedGapsLostFramesAndCrcErrorsAreCountedExactly) {
 }
 
 TEST(CanlogDecoder, QueueDropsAndLostAdcBlocksAreReportedFromTheNodeStatus) {
-  NodeBus nb(6.0, 100.0, can::FrameFormat::Classic);
+  NodeBus nb(6.0, 1000.0, can::FrameFormat::Classic);
   nb.advance(1.0);
-  // The bus stalls for 1.5 s: the gyro's queue (256 frames) fills and drops whole records.
+  // The bus stalls for 1.5 s at 1000 records/s: the gyro's queue (1,024
+  // records) fills and drops the rest whole, and flags the next one sent.
   nb.advance(1.5, /*drain=*/false);
-  const std::uint64_t dropped_frames = nb.node().tx.dropped_frames;
-  ASSERT_GT(dropped_frames, 0u);
-  ASSERT_EQ(dropped_frames % 7, 0u) << "whole records with their status frame";
+  const std::uint64_t dropped = nb.node().tx.dropped_records;
+  ASSERT_GE(dropped, 1500u - 1024u - 1u);
   can::node_add_lost_blocks(nb.node(), 3);
   nb.advance(1.0);
   can::node_add_lost_blocks(nb.node(), 2);
   nb.advance(3.0);
   const Decoded d = decode_via_log(nb.bus, nb.fs());
   const canlog::Summary& s = d.summary;
-  EXPECT_EQ(s.can_drops, dropped_frames) << "CanDrops grew by what the queue dropped";
+  EXPECT_EQ(s.records_dropped, dropped) << "RecordsDropped grew by what the queue dropped";
   EXPECT_EQ(s.adc_lost_blocks, 5u);
   ASSERT_EQ(s.gaps, 1u);
-  EXPECT_EQ(s.missing_records, dropped_frames / 7) << "the gap is exactly the dropped records";
+  EXPECT_EQ(s.missing_records, dropped) << "the gap is exactly the dropped records";
+  EXPECT_EQ(s.missing_node_dropped, dropped) << "and the gyro said so on the record after it";
+  EXPECT_TRUE(s.gap_list[0].node_dropped);
+  EXPECT_EQ(s.gap_list[0].first, nb.node().drop_first_sequence);
+  EXPECT_EQ(s.gap_list[0].last, nb.node().drop_last_sequence);
+  EXPECT_NE(canlog::summary_text(s).find(fmt::format("sequence gaps: 1 ({0} records missing, {0} of them dropped by the "
+                                                     "gyro's queue and flagged): {1}..{2} (gyro queue)",
+                                                     dropped, s.gap_list[0].first, s.gap_list[0].last)),
+            std::string::npos)
+      << canlog::summary_text(s);
   EXPECT_EQ(s.crc_errors_records + s.crc_errors_other + s.incomplete, 0u);
   EXPECT_EQ(s.records + s.missing_records, nb.records.size());
+}
+
+TEST(CanlogDecoder, RecordsOfAnotherProtocolVersionAreRefusedCountedAndNamed) {
+  auto nbp = healthy_run(1.0, 100.0, can::FrameFormat::Classic);
+  NodeBus& nb = *nbp;
+  // Records 50 on say version 3; a version 1 gyro sent no RLG_RECORD_SEQUENCE.
+  const Decoded d3 = decode_via_log(test::with_protocol_version(nb.bus, 50, 3), nb.fs());
+  EXPECT_EQ(d3.summary.records, 50u) << "the version 2 records are decoded";
+  EXPECT_EQ(d3.summary.unknown_version_records, nb.records.size() - 50);
+  EXPECT_EQ(d3.summary.unknown_version, 3);
+  EXPECT_EQ(d3.summary.incomplete, 0u);
+  EXPECT_EQ(canlog::version_refusal_text(d3.summary),
+            fmt::format("{} records of protocol version 3 refused: this rlg-canlog reads protocol version 2 only "
+                        "(firmware/can-protocol.md); they are not in the records",
+                        nb.records.size() - 50));
+  const Decoded d1 = decode_via_log(test::without_sequence_frames(nb.bus), nb.fs());
+  EXPECT_EQ(d1.summary.records, 0u);
+  EXPECT_EQ(d1.summary.version1_records, nb.records.size());
+  EXPECT_NE(canlog::version_refusal_text(d1.summary).find("records of protocol version 1"), std::string::npos);
+  // Version 1's FD record: 48 bytes.
+  Decoder dec({});
+  can::Frame fd{};
+  fd.id = can::kIdRecordFd;
+  fd.flags = can::kFlagFd | can::kFlagBrs;
+  fd.len = 48;
+  can::seal(fd, 0);
+  dec.on_frame(fd, 1);
+  dec.finish();
+  EXPECT_EQ(dec.summary().version1_records, 1u);
+  EXPECT_EQ(dec.summary().records, 0u);
 }
 
 TEST(CanlogDecoder, ForeignAndErrorFramesAreCountedNotDecoded) {

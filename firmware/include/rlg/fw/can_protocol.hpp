@@ -9,6 +9,12 @@
 // computed over the 11-bit identifier as two bytes (low byte first) and then
 // every data byte before the CRC. Multi-byte fields are little-endian
 // (DBC byte order "Intel", @1).
+//
+// Protocol version 2 (kProtocolVersion): the 32-bit record status word, the
+// full 32-bit sequence and the version itself in every record (classic:
+// RLG_RECORD_SEQUENCE; FD: byte 48 of the 64-byte frame). Version 1, before
+// the field existed, had 6 classic frames and a 48-byte FD frame with a
+// 16-bit status; a receiver refuses records of a version it does not know.
 #pragma once
 
 #include <cstddef>
@@ -23,8 +29,9 @@ inline constexpr std::uint32_t kIdG = 0x110;           ///< G = X - aY - bZ, cou
 inline constexpr std::uint32_t kIdX = 0x111;           ///< X, counts Q.24 (int48)
 inline constexpr std::uint32_t kIdY = 0x112;           ///< Y, sample units Q.16 (int48)
 inline constexpr std::uint32_t kIdZ = 0x113;           ///< Z, sample units Q.16 (int48)
-inline constexpr std::uint32_t kIdRecordInfo = 0x114;  ///< status word, crossings, sequence bits 8..23
+inline constexpr std::uint32_t kIdRecordInfo = 0x114;  ///< status word (u32), crossings (u16)
 inline constexpr std::uint32_t kIdRecordTime = 0x115;  ///< end sample index (u48)
+inline constexpr std::uint32_t kIdRecordSequence = 0x116;  ///< sequence bits 8..31 (u24), protocol version (u8)
 inline constexpr std::uint32_t kIdNodeStatus = 0x118;  ///< drops, lost ADC blocks, flags
 inline constexpr std::uint32_t kIdParamA = 0x119;      ///< a in force, Q.40 (int48)
 inline constexpr std::uint32_t kIdParamB = 0x11A;      ///< b in force, Q.40 (int48)
@@ -49,9 +56,13 @@ struct Frame {
 
 enum class FrameFormat : std::uint8_t { Classic, Fd };
 
-inline constexpr std::uint32_t kRecordFramesClassic = 6;
-inline constexpr std::uint32_t kMaxFramesPerRecord = 6;
-inline constexpr std::uint8_t kRecordFdLength = 48;
+/// The protocol's version, in every record (RLG_RECORD_SEQUENCE, the FD
+/// frame): records of another version are refused (FeedResult::UnknownVersion).
+inline constexpr std::uint8_t kProtocolVersion = 2;
+
+inline constexpr std::uint32_t kRecordFramesClassic = 7;
+inline constexpr std::uint32_t kMaxFramesPerRecord = 7;
+inline constexpr std::uint8_t kRecordFdLength = 64;
 
 /// Record status bit added on the bus only: a field did not fit its frame
 /// (classic int48 fields) and was saturated.
@@ -67,25 +78,26 @@ bool crc_ok(const Frame& f);
 
 // ---- records ----
 /// Frames for one record, in the order they go on the bus; returns the count
-/// (6 classic: G, X, Y, Z, info, time; or 1 FD). `out` holds kMaxFramesPerRecord.
+/// (7 classic: G, X, Y, Z, info, time, sequence; or 1 FD). `out` holds kMaxFramesPerRecord.
 std::uint32_t pack_record(const OutputRecord& r, FrameFormat format, Frame* out);
 
 /// Reassembles records from frames (any order within a record, records in
 /// sequence). Completed records come out of feed(); problems are counted.
 struct RecordAssembler {
   OutputRecord partial{};
+  std::uint8_t partial_version = 0;  ///< the protocol version RLG_RECORD_SEQUENCE gave for `counter`
   std::uint32_t have = 0;         ///< bit per classic frame received for `counter`
   std::uint8_t counter = 0;
   bool started = false;
-  std::uint32_t last_sequence_hi = 0;  ///< bits 24..31 of the sequence (unwrapped)
-  std::uint32_t last_sequence = 0;
-  bool seen_sequence = false;
   std::uint64_t crc_errors = 0;
   std::uint64_t incomplete = 0;   ///< records abandoned with frames missing
+  std::uint64_t unknown_version = 0;  ///< whole records refused: their protocol version is not kProtocolVersion
+  std::uint8_t last_unknown_version = 0;
 };
-enum class FeedResult : std::uint8_t { NotRecord, Pending, Complete, BadCrc, BadLength };
-/// Feed one frame; on Complete `out` holds the record (sequence unwrapped,
-/// status with kStatusCanSaturated if it was set on the bus).
+enum class FeedResult : std::uint8_t { NotRecord, Pending, Complete, BadCrc, BadLength, UnknownVersion };
+/// Feed one frame; on Complete `out` holds the record (status with
+/// kStatusCanSaturated if it was set on the bus). A record of another
+/// protocol version is not decoded: UnknownVersion, counted, `out` untouched.
 FeedResult feed(RecordAssembler& a, const Frame& f, OutputRecord& out);
 
 // ---- node status ----
@@ -95,10 +107,11 @@ inline constexpr std::uint8_t kCalibrating = 1U << 1;     ///< on-device estimat
 inline constexpr std::uint8_t kEstimateValid = 1U << 2;
 inline constexpr std::uint8_t kBusRecovered = 1U << 3;    ///< bus-off / interface down happened since start
 inline constexpr std::uint8_t kFdFrames = 1U << 4;
+inline constexpr std::uint8_t kFramesDropped = 1U << 5;   ///< an answer frame found no room, or the binding gave a frame up, since start
 }  // namespace node_flags
 
 struct NodeStatus {
-  std::uint16_t can_drops = 0;        ///< frames dropped by the transmit queue (saturating)
+  std::uint16_t records_dropped = 0;  ///< whole records dropped by the transmit queue since start (saturating)
   std::uint16_t adc_lost_blocks = 0;  ///< ADC blocks lost or corrupt (saturating)
   std::uint8_t flags = 0;             ///< node_flags
   std::uint8_t last_refusal = 0;      ///< Refusal of the last refused command, 0 none

@@ -460,9 +460,8 @@ ModeResult run_mode(const std::string& mode, const Options& o, std::span<const s
     std::vector<std::int16_t> buf(2 * fw::kMaxBlockSamples);
     check(hal::run_blocks(src, *st, buf).status == fw::Status::Ok, "the reference run refused a block");
   }
-  const std::uint32_t frames_per_record = 7;  // six classic record frames and the NODE_STATUS that follows them
-  const std::uint64_t dropped_records = sum.can_dropped_frames / frames_per_record;
-  check(sum.can_dropped_frames % frames_per_record == 0, fmt::format("{} CAN frames dropped: not whole records", sum.can_dropped_frames));
+  const std::uint64_t dropped_records = sum.can_dropped_records;
+  check(sum.can_dropped_frames == 0, fmt::format("{} CAN frames dropped besides whole records", sum.can_dropped_frames));
   check(port.records.size() + dropped_records == ref.size(),
         fmt::format("{} records on CAN + {} dropped whole != {} in the reference run", port.records.size(), dropped_records, ref.size()));
   std::uint64_t mismatched = 0;

@@ -49,7 +49,7 @@ def frames(path, skip_status=True):
 ref = records(ref_csv)
 # The emulator delivers whole 512-pair blocks only: the daemon's records stop
 # at the last period it saw in full.
-for run, ref_frames, per_record in (("v1_classic", ref_classic, 7), ("v2_fd", ref_fd, 2)):
+for run, ref_frames, per_record in (("v1_classic", ref_classic, 8), ("v2_fd", ref_fd, 2)):
     check(text(f"{run}.rc").strip() == "0", f"{run}: exit status 0")
     got = records(f"{out}/{run}.csv")
     check(len(got) >= len(ref) - 1 and got == ref[: len(got)], f"{run}: {len(got)} records equal the in-process run bit for bit")
@@ -97,15 +97,15 @@ check(sm["node_flags_seen"] & 0x8, "down: NODE_STATUS flags the bus loss (BusRec
 check(all(daemon.get(l.split(",")[0]) == l for l in logged) and len(logged) > 20,
       f"down: each of the {len(logged)} records on the bus equals the daemon's own")
 last = sm["node_status_last"] or {}
-# Records the gyro's queue dropped are counted in CanDrops (7 frames each);
-# frames the kernel had accepted when the interface went down are lost on
-# the way (at most the record in flight) and show as a gap only. Either
-# way rlg-canlog reports the gap and the records after the outage arrive.
-drops = last.get("can_drops", -1)
-in_flight = sm["missing_records"] - drops // 7
-check(len(logged) + sm["missing_records"] == len(daemon) and drops % 7 == 0 and 0 <= in_flight <= 1
+# Records the gyro's queue dropped are counted in RecordsDropped (whole
+# records); frames the kernel had accepted when the interface went down are
+# lost on the way (at most the record in flight) and show as a gap only.
+# Either way rlg-canlog reports the gap and the records after the outage arrive.
+drops = last.get("records_dropped", -1)
+in_flight = sm["missing_records"] - drops
+check(len(logged) + sm["missing_records"] == len(daemon) and drops >= 0 and 0 <= in_flight <= 1
       and sm["last_sequence"] == len(daemon) - 1,
-      f"down: {sm['missing_records']} records missing on the bus = {drops // 7} dropped by the queue (CanDrops {drops}) "
+      f"down: {sm['missing_records']} records missing on the bus = {drops} dropped by the queue (RecordsDropped) "
       f"+ {in_flight} in flight at the outage; the records after it arrive (last {sm['last_sequence']})")
 comp = [l for l in logged if l.split(",")[2] != l.split(",")[5]]
 check(len(comp) > 5, f"down: {len(comp)} records after the pushed calibration carry G != X")
@@ -142,8 +142,9 @@ check(lost and lost[-1] == 4, f"faults: NODE_STATUS reports 4 lost ADC blocks (l
 g = text("gone.log")
 check(text("gone.rc").strip() == "0", "gone: exit status 0")
 check("CAN vcan0 closed: No such device" in g and "CAN vcan0 is back up" in g, "gone: closed when deleted, back up when re-created")
-m = re.search(r"stopped \(end of data\).*CAN up: (\d+) frames sent, (\d+) dropped, (\d+) queued", g)
-check(m is not None and m.group(2) == "0" and m.group(3) == "0", "gone: every frame sent in the end")
+m = re.search(r"stopped \(end of data\).*CAN up: (\d+) frames sent, (\d+) records and (\d+) other frames dropped, "
+              r"(\d+) records queued", g)
+check(m is not None and m.group(2) == "0" and m.group(3) == "0" and m.group(4) == "0", "gone: every frame sent in the end")
 
 check(text("mtu.rc").strip() == "3" and "MTU 16 does not carry CAN FD frames" in text("mtu.log"), "mtu: CAN FD refused on MTU 16, exit 3")
 check(text("line_v1.rc").strip() == "3" and "line 99: Invalid argument" in text("line_v1.log"), "line_v1: missing line refused, exit 3")

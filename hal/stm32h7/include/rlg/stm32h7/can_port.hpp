@@ -66,7 +66,7 @@ constexpr std::uint32_t dbtp_value(const CanBitTiming& t) {
 struct FdcanConfig {
   CanBitTiming nominal = kNominal500k;
   CanBitTiming data = kData2M;
-  bool fd = false;  ///< FDOE + BRSE: the record as one 48-byte FD frame
+  bool fd = false;  ///< FDOE + BRSE: the record as one 64-byte FD frame
 };
 
 namespace canram {
