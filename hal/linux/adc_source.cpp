@@ -35,11 +35,7 @@ std::uint32_t max_watermark(std::size_t max_message_bytes) {
 }
 
 std::uint32_t min_fifo_blocks(std::chrono::microseconds bridge, std::uint32_t sample_rate_hz, std::uint32_t watermark) {
-  if (sample_rate_hz == 0 || watermark == 0) return 0;
-  // Block period in ns: watermark / fs; ceil(bridge / period) without floating point.
-  const std::uint64_t num = static_cast<std::uint64_t>(bridge.count()) * sample_rate_hz;  // us * Hz
-  const std::uint64_t den = 1'000'000ULL * watermark;
-  return static_cast<std::uint32_t>(1 + (num + den - 1) / den);
+  return wire::min_fifo_blocks(static_cast<std::uint64_t>(bridge.count()), sample_rate_hz, watermark);
 }
 
 SpidevAdcSource::SpidevAdcSource(SpiBus& bus, DataReady& drdy, AdcConfig cfg)

@@ -21,7 +21,7 @@ using fake::FakeReg;
 /// The device side: registers, the transaction in progress, the log of
 /// complete transactions.
 struct FakeFrontEnd {
-  std::array<std::uint16_t, 6> regs{hal::wire::kIdValue, 0, 512, 14, 2000, 0};
+  std::array<std::uint16_t, 7> regs{hal::wire::kIdValue, 0, 512, 14, 2000, 0, 8};  // FIFO_DEPTH 8 blocks
   std::vector<std::array<std::uint8_t, 4>> transactions;
   std::array<std::uint8_t, 4> cur{};
   unsigned pos = 0;
@@ -87,13 +87,14 @@ using Tx = std::array<std::uint8_t, 4>;
 
 TEST_F(FrontEndTest, StartReadsIdentityThenSetsWatermarkResetsAndRuns) {
   FrontEndInfo info;
-  ASSERT_EQ(fe().start({512, 14, 2000}, info), FrontEndStatus::Ok);
+  ASSERT_EQ(fe().start({512, 14, 2000, 3}, info), FrontEndStatus::Ok);
   const std::vector<Tx> want = {
       {0x03, 0x00, 0x00, 0x00},  // ID
       {0x03, 0x03, 0x00, 0x00},  // BITS
       {0x03, 0x04, 0x00, 0x00},  // RATE_KHZ
       {0x02, 0x02, 0x02, 0x00},  // WATERMARK = 512
       {0x03, 0x02, 0x00, 0x00},  // read back
+      {0x03, 0x06, 0x00, 0x00},  // FIFO_DEPTH (in blocks of that watermark)
       {0x02, 0x01, 0x00, 0x02},  // CTRL = FIFO_RESET
       {0x02, 0x01, 0x00, 0x01},  // CTRL = RUN
   };
@@ -101,6 +102,7 @@ TEST_F(FrontEndTest, StartReadsIdentityThenSetsWatermarkResetsAndRuns) {
   EXPECT_EQ(info.id, 0x524C);
   EXPECT_EQ(info.bits, 14);
   EXPECT_EQ(info.rate_khz, 2000);
+  EXPECT_EQ(info.fifo_depth, 8);
   EXPECT_EQ(dev.regs[hal::wire::kRegCtrl], hal::wire::kCtrlRun);
   EXPECT_EQ(dev.fifo_resets, 1);
 }
@@ -115,7 +117,7 @@ TEST_F(FrontEndTest, EveryDataRegisterAccessIsEightBit) {
       ++tx_bytes;
     }
   }
-  EXPECT_EQ(tx_bytes, 7U * 4U);
+  EXPECT_EQ(tx_bytes, 8U * 4U);
   // TSIZE = 4 for every transaction, written while SPE = 0.
   for (std::size_t i = 0; i < bus.log.size(); ++i) {
     if (bus.log[i].reg == &m->spi1.CR2) {
@@ -141,6 +143,31 @@ TEST_F(FrontEndTest, ConfigurationMismatchesAreRefused) {
   EXPECT_EQ(fe().start({512, 14, 2000}, info), FrontEndStatus::RateMismatch);
   EXPECT_EQ(dev.regs[hal::wire::kRegCtrl], 0);  // never started
   EXPECT_EQ(fe().start({8, 14, 1000}, info), FrontEndStatus::WatermarkInvalid);
+}
+
+TEST_F(FrontEndTest, TheImageNeedsAFifoOfThreeBlocksForItsWorstBlock) {
+  // 2 x (13,600 + 88,600) cycles at 400 MHz = 511 us against 256 us blocks of
+  // 512 pairs at 2 MSPS: 1 + ceil(511 / 256) blocks, as the Linux binding's formula.
+  EXPECT_EQ(board::kFifoBridgeUs, 511U);
+  EXPECT_EQ(board::kMinFifoBlocks, 3U);
+}
+
+TEST_F(FrontEndTest, AFifoShallowerThanTheWorstBlockNeedsIsRefusedAndNotStarted) {
+  FrontEndInfo info;
+  dev.regs[hal::wire::kRegFifoDepth] = 2;
+  EXPECT_EQ(fe().start({512, 14, 2000, board::kMinFifoBlocks}, info), FrontEndStatus::FifoTooShallow);
+  EXPECT_EQ(info.fifo_depth, 2);
+  EXPECT_EQ(dev.regs[hal::wire::kRegCtrl], 0) << "never started";
+  EXPECT_EQ(dev.fifo_resets, 0);
+  // One block deeper is enough; a front end that does not report its depth
+  // (FIFO_DEPTH reads 0, hal/adc-wire-protocol.md) starts, as on Linux.
+  for (const std::uint16_t depth : {std::uint16_t{3}, std::uint16_t{0}}) {
+    dev.regs[hal::wire::kRegFifoDepth] = depth;
+    EXPECT_EQ(fe().start({512, 14, 2000, board::kMinFifoBlocks}, info), FrontEndStatus::Ok) << depth;
+    EXPECT_EQ(info.fifo_depth, depth);
+    EXPECT_EQ(dev.regs[hal::wire::kRegCtrl], hal::wire::kCtrlRun);
+    EXPECT_TRUE(fe().stop());
+  }
 }
 
 TEST_F(FrontEndTest, SpiTimeoutReleasesChipSelectAndDisablesTheSpi) {

@@ -102,7 +102,8 @@ extern "C" [[noreturn]] void rlg_main() {
   // Front end: retried until it answers as configured (no watchdog yet).
   FrontEnd<HwReg> fe(*p.spi1, *p.gpio[kPortD], {board::kCs.pin}, kPolls);
   const fw::PipelineConfig boot = board::boot_config();
-  const FrontEndConfig fe_cfg{board::kWatermark, boot.adc_bits, static_cast<std::uint16_t>(boot.sample_rate_hz / 1000)};
+  const FrontEndConfig fe_cfg{board::kWatermark, boot.adc_bits, static_cast<std::uint16_t>(boot.sample_rate_hz / 1000),
+                              board::kMinFifoBlocks};
   for (unsigned attempt = 0;; ++attempt) {
     FrontEndInfo info;
     if (fe.start(fe_cfg, info) == FrontEndStatus::Ok) break;

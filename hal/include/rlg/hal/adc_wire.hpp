@@ -39,6 +39,18 @@ inline constexpr std::uint8_t kRegOverruns = 0x05;
 /// that predates the register (unknown addresses read 0): depth unknown.
 inline constexpr std::uint8_t kRegFifoDepth = 0x06;
 
+/// The smallest FIFO_DEPTH, in blocks of `watermark` pairs at
+/// `sample_rate_hz`, that bridges `bridge_us` of the host not reading: one
+/// block when DRDY rises, plus every block that closes before the host
+/// starts reading, 1 + ceil(bridge / block period) (hal/adc-wire-protocol.md,
+/// "FIFO depth"; the bridge holds the margin of 2 on the host's worst delay).
+constexpr std::uint32_t min_fifo_blocks(std::uint64_t bridge_us, std::uint32_t sample_rate_hz, std::uint32_t watermark) {
+  if (sample_rate_hz == 0 || watermark == 0) return 0;
+  const std::uint64_t num = bridge_us * sample_rate_hz;  // us * Hz
+  const std::uint64_t den = 1'000'000ULL * watermark;
+  return static_cast<std::uint32_t>(1 + (num + den - 1) / den);
+}
+
 inline constexpr std::uint16_t kIdValue = 0x524C;  ///< "RL"
 inline constexpr std::uint16_t kCtrlRun = 1U << 0;
 inline constexpr std::uint16_t kCtrlFifoReset = 1U << 1;  ///< self-clearing

@@ -63,6 +63,22 @@ inline constexpr fw::PipelineConfig boot_config() {
 }
 inline constexpr fw::can::FrameFormat kFrameFormat = fw::can::FrameFormat::Classic;
 
+/// The longest the main loop keeps the intake waiting: one pass with the
+/// worst block, the frame decode (bounded at 13,600 instructions by the test
+/// stm32h7.m4_decode_instructions) and the pipeline's worst block (88,600
+/// instructions for a 1024-pair block on the Cortex-M4 image, README
+/// "Benchmarks": a bound for 512 pairs), at one instruction per cycle. Not
+/// measured on an H7 (hal/stm32h7/README.md).
+inline constexpr std::uint32_t kWorstBlockCycles = 13'600 + 88'600;
+/// That pass at the slower clock plan (400 MHz: 255.5 us), with the wire
+/// document's margin of 2, rounded up (511 us): the time the front end's
+/// FIFO must bridge.
+inline constexpr std::uint64_t kFifoBridgeUs = (2ULL * kWorstBlockCycles + 399) / 400;
+/// The shallowest FIFO the image accepts (FIFO_DEPTH, blocks of kWatermark
+/// pairs at 2 MSPS): 1 + ceil(511 us / 256 us) = 3.
+inline constexpr std::uint32_t kMinFifoBlocks =
+    hal::wire::min_fifo_blocks(kFifoBridgeUs, boot_config().sample_rate_hz, kWatermark);
+
 /// Configure every pin of the port (port clocks must be on).
 template <Register R>
 void configure_pins(Periph<R>& p) {

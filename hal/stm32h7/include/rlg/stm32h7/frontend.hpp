@@ -1,6 +1,9 @@
 // Start-up of the ADC front end (hal/adc-wire-protocol.md, "Start-up
 // sequence"): read ID, BITS and RATE_KHZ and refuse to start when they differ
-// from the configuration; then WATERMARK, CTRL = FIFO_RESET, CTRL = RUN.
+// from the configuration; then WATERMARK, and FIFO_DEPTH: refuse a FIFO
+// shallower than the image's worst block needs (as the Linux binding reads
+// it; 0, a front end that predates the register, is taken as it comes);
+// then CTRL = FIFO_RESET, CTRL = RUN.
 #pragma once
 
 #include <cstdint>
@@ -14,6 +17,7 @@ struct FrontEndConfig {
   std::uint16_t watermark = 512;   ///< pairs per block
   std::uint16_t bits = 14;         ///< expected BITS
   std::uint16_t rate_khz = 2000;   ///< expected RATE_KHZ
+  std::uint32_t min_fifo_blocks = 1;  ///< the shallowest FIFO_DEPTH accepted (board::kMinFifoBlocks)
 };
 
 enum class FrontEndStatus : std::uint8_t {
@@ -24,6 +28,7 @@ enum class FrontEndStatus : std::uint8_t {
   RateMismatch,
   WatermarkInvalid,  ///< the configured watermark is outside 16..1016
   WatermarkNotSet,   ///< WATERMARK did not read back
+  FifoTooShallow,    ///< FIFO_DEPTH below min_fifo_blocks: the worst block would lose blocks
 };
 
 inline const char* frontend_status_text(FrontEndStatus s) {
@@ -35,12 +40,14 @@ inline const char* frontend_status_text(FrontEndStatus s) {
     case FrontEndStatus::RateMismatch: return "front end RATE_KHZ differs from the configuration";
     case FrontEndStatus::WatermarkInvalid: return "configured watermark outside 16..1016";
     case FrontEndStatus::WatermarkNotSet: return "WATERMARK did not read back";
+    case FrontEndStatus::FifoTooShallow: return "front end FIFO_DEPTH is below what the worst block needs";
   }
   return "unknown front-end status";
 }
 
 struct FrontEndInfo {
   std::uint16_t id = 0, bits = 0, rate_khz = 0, watermark = 0;
+  std::uint16_t fifo_depth = 0;  ///< FIFO_DEPTH: blocks of the watermark; 0 not reported
 };
 
 template <Register R>
@@ -77,6 +84,8 @@ class FrontEnd {
       return FrontEndStatus::SpiError;
     }
     if (info.watermark != cfg.watermark) return FrontEndStatus::WatermarkNotSet;
+    if (!read(hal::wire::kRegFifoDepth, info.fifo_depth)) return FrontEndStatus::SpiError;
+    if (info.fifo_depth != 0 && info.fifo_depth < cfg.min_fifo_blocks) return FrontEndStatus::FifoTooShallow;
     if (!write(hal::wire::kRegCtrl, hal::wire::kCtrlFifoReset) || !write(hal::wire::kRegCtrl, hal::wire::kCtrlRun)) {
       return FrontEndStatus::SpiError;
     }

@@ -48,8 +48,7 @@ inline constexpr std::chrono::microseconds kFifoBridgeOther{2'000'000};  ///< SC
 inline constexpr std::chrono::microseconds kFifoBridgeFifo{250'000};     ///< SCHED_FIFO + mlockall
 
 /// The smallest FIFO, in blocks of `watermark` pairs at `sample_rate_hz`,
-/// that bridges `bridge`: one block when DRDY rises, plus every block that
-/// closes before the host starts reading (1 + ceil(bridge / block period)).
+/// that bridges `bridge` (wire::min_fifo_blocks, shared with the STM32H7 port).
 std::uint32_t min_fifo_blocks(std::chrono::microseconds bridge, std::uint32_t sample_rate_hz, std::uint32_t watermark);
 
 /// The block bookkeeping (wire::BlockCounts, shared with the STM32H7 port:
