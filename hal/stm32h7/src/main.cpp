@@ -38,7 +38,7 @@ KickPolicy g_watchdog;
 BlockProcessor g_block;
 std::uint32_t g_reset_flags;  ///< RCC_RSR at boot (IWDG1RSTF: the watchdog reset the board); for a debugger
 
-// AXI SRAM: whatever a DMA stream touches, and the node's 18 KB frame queue.
+// AXI SRAM: whatever a DMA stream touches, and the node's 66 KB queue of records.
 [[gnu::section(".axisram_data")]] fw::can::NodeState g_node;
 [[gnu::section(".axisram_data"), gnu::aligned(32)]] std::uint8_t g_tx_pattern[board::kTransferBytes] = {
     rlg::hal::wire::kOpReadBlock};
@@ -102,7 +102,8 @@ extern "C" [[noreturn]] void rlg_main() {
   // Front end: retried until it answers as configured (no watchdog yet).
   FrontEnd<HwReg> fe(*p.spi1, *p.gpio[kPortD], {board::kCs.pin}, kPolls);
   const fw::PipelineConfig boot = board::boot_config();
-  const FrontEndConfig fe_cfg{board::kWatermark, boot.adc_bits, static_cast<std::uint16_t>(boot.sample_rate_hz / 1000)};
+  const FrontEndConfig fe_cfg{board::kWatermark, boot.adc_bits, static_cast<std::uint16_t>(boot.sample_rate_hz / 1000),
+                              board::kMinFifoBlocks};
   for (unsigned attempt = 0;; ++attempt) {
     FrontEndInfo info;
     if (fe.start(fe_cfg, info) == FrontEndStatus::Ok) break;
