@@ -75,9 +75,11 @@ add_test(NAME target.qemu_vs_host.paper
          COMMAND ${compare} --capture ${caps}/paper/capture.json --out ${out}/cmp_paper --golden ${golden}/paper
                  --min-records 398 rate_millihz=100000)
 # ADC clipping (photodiode 1 beyond the +-1 V range): 1000 records/s, CAN FD.
+# The last records of the 3 s wait for the signal monitor's verdicts (two
+# spans, 6,144 samples: 3 periods at 1000 records/s), so 2995 of 2999 leave.
 add_test(NAME target.qemu_vs_host.adc_clip
          COMMAND ${compare} --capture ${caps}/adc_clip/capture.json --out ${out}/cmp_adc_clip --golden ${golden}/adc_clip
-                 --min-records 2998 --expect-flags 0x0001 rate_millihz=1000000 frames=fd)
+                 --min-records 2995 --expect-flags 0x0001 rate_millihz=1000000 frames=fd)
 # The dither stopped: no turnarounds, records from the raw counter.
 add_test(NAME target.qemu_vs_host.dither_stopped
          COMMAND ${compare} --capture ${caps}/dither_stopped/capture.json --out ${out}/cmp_dither_stopped

@@ -160,12 +160,15 @@ TEST(CanlogDecoder, QueueDropsAndLostAdcBlocksAreReportedFromTheNodeStatus) {
   // The bus stalls for 1.5 s at 1000 records/s: the gyro's queue (1,024
   // records) fills and drops the rest whole, and flags the next one sent.
   nb.advance(1.5, /*drain=*/false);
-  const std::uint64_t dropped = nb.node().tx.dropped_records;
-  ASSERT_GE(dropped, 1500u - 1024u - 1u);
+  ASSERT_GE(nb.node().tx.dropped_records, 1500u - 1024u - 1u);
   can::node_add_lost_blocks(nb.node(), 3);
   nb.advance(1.0);
   can::node_add_lost_blocks(nb.node(), 2);
   nb.advance(3.0);
+  // All the queue dropped (a record made as the bus comes back, before the
+  // queue drains, may be dropped too).
+  const std::uint64_t dropped = nb.node().tx.dropped_records;
+  ASSERT_LE(dropped, 1500u - 1024u + 2u);
   const Decoded d = decode_via_log(nb.bus, nb.fs());
   const canlog::Summary& s = d.summary;
   EXPECT_EQ(s.records_dropped, dropped) << "RecordsDropped grew by what the queue dropped";
