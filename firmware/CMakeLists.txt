@@ -13,6 +13,7 @@ add_library(rlg_firmware STATIC
   src/output_record.cpp
   src/calibration_estimator.cpp
   src/orientation_check.cpp
+  src/dynamic_lockin.cpp
   src/pipeline.cpp
   src/can_protocol.cpp
   src/can_node.cpp)

@@ -88,6 +88,14 @@ void step_analyse(PipelineState& st, const PendingWindow& p) {
   if (!near && st.settled_turnarounds < PipelineState::kSettleTurnarounds) ++st.settled_turnarounds;
   st.bridge_rejected = false;
   deliver_crossing(st, r);
+  // Dynamic lock-in: from the last crossing to this one's window, while the
+  // crossings' phases repeat cycle after cycle.
+  if (dynamic_lockin_take(st.lockin, r.phase_q32, r.direction)) {
+    const std::uint64_t cycle = 2ULL * st.d.half_period_samples_nominal;
+    const std::uint64_t from = p.centre > st.last_crossing_centre + cycle ? p.centre - cycle : st.last_crossing_centre;
+    charge(st, from, p.centre + R + 1, status_bits::kDynamicLockin);
+  }
+  st.last_crossing_centre = p.centre;
   const samples_q16 acc1_before = st.acc.acc1_q16;
   const samples_q16 acc2_before = st.acc.acc2_q16;
   accumulators_add(st.acc, r.p1_q16, r.p2_q16);
@@ -263,6 +271,8 @@ Status pipeline_reset(PipelineState& st, const PipelineConfig& cfg) {
   st.analysed_last_frame = false;
   st.solve_waited = 0;
   st.settled_turnarounds = 0;
+  dynamic_lockin_init(st.lockin);
+  st.last_crossing_centre = 0;
   estimator_init(st.estimator, cfg.estimator);
   orientation_init(st.orientation, cfg.compensation, cfg.output_rate_millihz);
   st.compensation = cfg.compensation;

@@ -167,7 +167,9 @@ std::string status_names(std::uint32_t s) {
       {sb::kCrossingRejected, "crossing_rejected"}, {sb::kNoTurnaroundSync, "no_turnaround_sync"},
       {sb::kEstimating, "estimating"},      {sb::kNoValidSignal, "no_valid_signal"},
       {sb::kOrientationReversed, "orientation_reversed"}, {sb::kDitherFrequencyOff, "dither_frequency_off"},
-      {fw::can::kStatusCanSaturated, "can_saturated"}, {sb::kCanRecordsDropped, "can_records_dropped"}};
+      {sb::kDynamicLockin, "dynamic_lockin"},   {fw::can::kStatusCanSaturated, "can_saturated"},
+      {sb::kCalibrationMismatch, "calibration_mismatch"}, {sb::kSettling, "settling"},
+      {sb::kCanRecordsDropped, "can_records_dropped"}};
   std::string out;
   std::uint32_t known = 0;
   for (const auto& [bit, name] : names) {

@@ -1,11 +1,16 @@
 # Firmware tests: one file per Fig. 1 stage, plus the pipeline against the
 # simulator's truth.
 function(rlg_fw_test name)
+  cmake_parse_arguments(T "" "LABELS" "" ${ARGN})
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE rlg::firmware rlg_hal GTest::gtest_main ${ARGN})
+  target_link_libraries(${name} PRIVATE rlg::firmware rlg_hal GTest::gtest_main ${T_UNPARSED_ARGUMENTS})
   rlg_project_options(${name})
   target_compile_options(${name} PRIVATE -Wno-conversion -Wno-double-promotion -Wno-old-style-cast)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  if(T_LABELS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1800 LABELS ${T_LABELS})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  endif()
 endfunction()
 
 rlg_fw_test(test_fixed)
@@ -25,6 +30,7 @@ rlg_fw_test(test_plausibility rlg::sim rlg_hal_sim rlg_hal_replay)
 rlg_fw_test(test_orientation_check)
 rlg_fw_test(test_block_invariance rlg::sim rlg_hal_sim)
 rlg_fw_test(test_recovery rlg::sim rlg_hal_sim)
+rlg_fw_test(test_dynamic_lockin rlg::sim rlg_hal_sim)
 
 # The measuring instrument of issue 11 (turnaround estimates and G's error
 # against the truth): a program, not part of ctest. See tests/firmware/study/.

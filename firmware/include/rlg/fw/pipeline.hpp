@@ -30,6 +30,7 @@
 #include "rlg/fw/crossing_detect.hpp"
 #include "rlg/fw/crossing_error.hpp"
 #include "rlg/fw/disturbance.hpp"
+#include "rlg/fw/dynamic_lockin.hpp"
 #include "rlg/fw/frontend_filter.hpp"
 #include "rlg/fw/orientation_check.hpp"
 #include "rlg/fw/output_record.hpp"
@@ -66,6 +67,8 @@ struct PipelineState {
   SignalMonitorState monitor;
   SyncLowpassState sync;                ///< stage 6
   RecordStatusState records;            ///< stage 7
+  DynamicLockinState lockin;            ///< the beat phase locked to the dither?
+  std::uint64_t last_crossing_centre;   ///< the last analysed crossing's centre (the lock's charge starts there)
   CalibrationEstimatorState estimator;  ///< eqs. 7-8 on the device
   CompensationConfig compensation;      ///< eq. 6 in force: from the configuration, or the estimator
   DisturbanceState disturbance;         ///< the samples lately disturbed (recovery)
