@@ -8,10 +8,11 @@ namespace rlg::fw {
 
 namespace {
 
-void clear_points(OrientationCheckState& st) {
-  st.points = CovSums{};
-  st.x0 = st.xx = 0;
-}
+void clear(OrientationPoints& p) { p = OrientationPoints{}; }
+
+/// One point into a set (X less the set's first X). False when it is beyond
+/// the sums' range (the input changed a lot: the set starts again).
+bool add(OrientationPoints& p, std::int64_t x, std::int64_t y, std::int64_t z);
 
 /// |v| < 2^26: up to kMaxPoints (2^6) products stay below 2^58.
 bool small(std::int64_t v) { return v < (std::int64_t{1} << 26) && v > -(std::int64_t{1} << 26); }
@@ -22,21 +23,44 @@ bool within(double ea, double eb, double ha, double hb, double cos_tol) {
   return dot > 0 && dot * dot >= cos_tol * cos_tol * (ea * ea + eb * eb) * (ha * ha + hb * hb);
 }
 
-/// Solve the regression on the points so far; a verdict when it is sure
-/// enough. Returns true when it gave one.
-bool judge(OrientationCheckState& st) {
+/// The regression of X on Y and Z over a point set: (a^, b^) in Q.16 counts
+/// per Q.8 sample unit and the estimate's variance (of the vector: the sum
+/// of a^'s and b^'s). False when it cannot be solved.
+bool estimate(const OrientationPoints& p, double& a, double& b, double& var_ab) {
   CovRegression g;
-  if (!cov_regress(st.points, g)) return false;
-  const double n = static_cast<double>(st.points.n);
-  const double cxx = static_cast<double>(st.xx) / n - g.mx * g.mx;
-  const double cxy = g.cxy, cxz = g.cxz, det = g.det, scale = g.scale;
-  const double a = g.a;  // Q.16 counts per Q.8 sample unit
-  const double b = g.b;
+  if (!cov_regress(p.sums, g)) return false;
+  const double n = static_cast<double>(p.sums.n);
+  const double cxx = static_cast<double>(p.xx) / n - g.mx * g.mx;
+  a = g.a;
+  b = g.b;
   // Residual variance per point (3 parameters) and the estimate's variance,
   // s^2 / n trace(C^-1) = s^2 / n (cyy + czz) / det.
-  const double res = cxx - a * cxy - b * cxz;
+  const double res = cxx - a * g.cxy - b * g.cxz;
   const double s2 = (res > 0 ? res : 0.0) * n / (n - 3.0);
-  const double var_ab = s2 / n * scale / det;
+  var_ab = s2 / n * g.scale / g.det;
+  return true;
+}
+
+/// Calibration health on a full fit window (kFitPoints points, a fixed
+/// number: judging at the first point set whose standard error happens to
+/// look small would pick the sets that underestimate it).
+void judge_fit(OrientationCheckState& st) {
+  double a = 0, b = 0, var_ab = 0;
+  if (!estimate(st.fit, a, b, var_ab)) return;
+  const double fa = static_cast<double>(st.force_a_q40) / 4294967296.0;  // 2^40 / 2^8: the units of a, b here
+  const double fb = static_cast<double>(st.force_b_q40) / 4294967296.0;
+  const double d2 = (a - fa) * (a - fa) + (b - fb) * (b - fb);
+  const double tol = OrientationCheckState::kMaxMismatch * OrientationCheckState::kMaxMismatch * (fa * fa + fb * fb);
+  const double sigmas2 = OrientationCheckState::kMismatchSigmas * OrientationCheckState::kMismatchSigmas;
+  st.mismatch = d2 > tol && d2 > sigmas2 * var_ab;
+  ++st.fit_verdicts;
+}
+
+/// Solve the regression on the points so far; an orientation verdict when
+/// it is sure enough. Returns true when it gave one.
+bool judge(OrientationCheckState& st) {
+  double a = 0, b = 0, var_ab = 0;  // Q.16 counts per Q.8 sample unit
+  if (!estimate(st.points, a, b, var_ab)) return false;
   const double ra = static_cast<double>(st.a_q40) / 4294967296.0;  // 2^40 / 2^8: the same units as a, b here
   const double rb = static_cast<double>(st.b_q40) / 4294967296.0;
   const double r2 = ra * ra + rb * rb;
@@ -72,19 +96,26 @@ bool judge(OrientationCheckState& st) {
   return true;
 }
 
+bool add(OrientationPoints& p, std::int64_t x, std::int64_t y, std::int64_t z) {
+  if (p.sums.n == 0) p.x0 = x;
+  const std::int64_t xc = x - p.x0;
+  if (!small(xc) || !small(y) || !small(z)) {
+    clear(p);
+    return false;
+  }
+  cov_add(p.sums, xc, y, z);
+  p.xx += xc * xc;
+  return true;
+}
+
 /// A complete point (X Q.16 counts, Y, Z Q.8 sample units).
 void add_point(OrientationCheckState& st, std::int64_t x, std::int64_t y, std::int64_t z) {
-  CovSums& p = st.points;
-  if (p.n == 0) st.x0 = x;
-  const std::int64_t xc = x - st.x0;
-  if (!small(xc) || !small(y) || !small(z)) {  // beyond the sums' range (the input changed a lot): start again
-    clear_points(st);
-    return;
+  if (st.force_on && add(st.fit, x, y, z) && st.fit.sums.n >= OrientationCheckState::kFitPoints) {
+    judge_fit(st);
+    clear(st.fit);
   }
-  cov_add(p, xc, y, z);
-  st.xx += xc * xc;
-  if (p.n < OrientationCheckState::kMinPoints) return;
-  if (judge(st) || p.n >= OrientationCheckState::kMaxPoints) clear_points(st);
+  if (!add(st.points, x, y, z) || st.points.sums.n < OrientationCheckState::kMinPoints) return;
+  if (judge(st) || st.points.sums.n >= OrientationCheckState::kMaxPoints) clear(st.points);
 }
 
 }  // namespace
@@ -97,8 +128,11 @@ void orientation_init(OrientationCheckState& st, const CompensationConfig& refer
   st.group_records = output_rate_millihz >= 2000 ? output_rate_millihz / 1000 : 1;
 }
 
-void orientation_take_record(OrientationCheckState& st, const OutputRecord& r) {
+void orientation_take_record(OrientationCheckState& st, const OutputRecord& r, const CompensationConfig& in_force) {
   if (!st.active) return;
+  st.force_on = in_force.enabled;
+  st.force_a_q40 = in_force.a_q40;
+  st.force_b_q40 = in_force.b_q40;
   st.group_clean = st.group_clean && r.status == 0;
   st.gx += r.x_q24;
   st.gy += r.y_q16;

@@ -39,7 +39,7 @@ void make_record(PipelineState& st, const SyncOutput& o) {
   OutputRecord r;  // record_make() sets every field (no memset on the target's per-record path)
   if (!record_make(st.records, o, st.sequence, r)) return;  // the base instant
   (void)estimator_take_record(st.estimator, r, st.compensation);
-  orientation_take_record(st.orientation, r);
+  orientation_take_record(st.orientation, r, st.compensation);
   r.status |= estimator_status_bits(st.estimator) | orientation_status_bits(st.orientation);
   r.g_q24 = compensate(st.compensation, r.x_q24, r.y_q16, r.z_q16);
   ++st.sequence;

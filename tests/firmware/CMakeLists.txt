@@ -31,6 +31,8 @@ rlg_fw_test(test_orientation_check)
 rlg_fw_test(test_block_invariance rlg::sim rlg_hal_sim)
 rlg_fw_test(test_recovery rlg::sim rlg_hal_sim)
 rlg_fw_test(test_dynamic_lockin rlg::sim rlg_hal_sim)
+rlg_fw_test(test_calibration_health rlg::sim rlg_hal_sim)
+rlg_fw_test(test_integrity_hour rlg::sim rlg_hal_sim LABELS slow)
 
 # The measuring instrument of issue 11 (turnaround estimates and G's error
 # against the truth): a program, not part of ctest. See tests/firmware/study/.

@@ -44,7 +44,7 @@ OrientationCheckState feed(const CompensationConfig& cal, int k, double rate_hz,
     angle_noise = e;
     OutputRecord r{static_cast<std::uint32_t>(i), 0, std::llround(x * 16777216.0), std::llround(y * 65536.0),
                    std::llround(z * 65536.0), 0, 0, 1};
-    orientation_take_record(st, r);
+    orientation_take_record(st, r, cal);
   }
   return st;
 }
@@ -56,12 +56,18 @@ TEST(OrientationCheck, MirrorImagesOfTheCalibrationAreReversedRotationsAreNot) {
     const CompensationConfig cal = calibration(30);
     for (int k = 0; k < 8; ++k) {
       SCOPED_TRACE("rate " + std::to_string(rate) + ", image " + std::to_string(k));
-      const int points = OrientationCheckState::kMinPoints;
+      // One calibration-health window: an orientation verdict every
+      // kMinPoints points and one fit verdict at its end.
+      const int points = OrientationCheckState::kFitPoints;
       const OrientationCheckState st = feed(cal, k, rate, static_cast<int>(points * (rate >= 2 ? rate : 1)));
       EXPECT_TRUE(st.active);
-      EXPECT_EQ(st.verdicts, 1u);  // after kMinPoints seconds
+      EXPECT_GE(st.verdicts, 3u);  // one per kMinPoints points, unless a set was too noisy to call
+      EXPECT_EQ(st.fit_verdicts, 1u);
       EXPECT_EQ(st.reversed, k >= 4);
-      EXPECT_EQ(orientation_status_bits(st), k >= 4 ? status_bits::kOrientationReversed : 0u);
+      // Every wiring but the calibration's own also fails to fit it: G is
+      // wrong there, rotations included (they turn (a, b) by 90 degrees).
+      EXPECT_EQ(orientation_status_bits(st), (k >= 4 ? status_bits::kOrientationReversed : 0u) |
+                                                 (k != 0 ? status_bits::kCalibrationMismatch : 0u));
     }
   }
 }
@@ -77,9 +83,10 @@ TEST(OrientationCheck, AMovingGyroGivesNoVerdictAndFlaggedSecondsAreLeftOut) {
   orientation_init(st, cal, 1000);
   for (int i = 0; i < 16; ++i) {
     OutputRecord r{static_cast<std::uint32_t>(i), 0, 1 << 24, 1 << 28, -(1 << 28), 0, status_bits::kCounterSkip, 1};
-    orientation_take_record(st, r);
+    orientation_take_record(st, r, cal);
   }
-  EXPECT_EQ(st.points.n, 0);
+  EXPECT_EQ(st.points.sums.n, 0);
+  EXPECT_EQ(st.fit.sums.n, 0);
   // No calibration: inactive.
   CompensationConfig none = cal;
   none.enabled = false;
@@ -101,4 +108,63 @@ TEST(OrientationCheck, BlindWhereAMirrorImageIsARotation) {
   EXPECT_TRUE(feed(calibration(12), 4, 1.0, 8, 0, 0.001).reversed);
   EXPECT_FALSE(feed(calibration(12), 0, 1.0, 8, 0, 0.001).reversed);
   EXPECT_FALSE(feed(calibration(8), 4, 1.0, 8, 0, 0.001).reversed);
+}
+
+// Calibration health on made-up records whose lock-in vector is the gyro's
+// (a, b) while the calibration in force is scaled by 0.5 or 2, turned by 30
+// deg, or the right one to 2 %: mismatch for the first three, never for the
+// last; a verdict every 32 points (seconds), and none beyond the estimate's
+// own error (a moving gyro).
+TEST(OrientationCheck, ACalibrationThatDoesNotFitTheGyroIsAMismatch) {
+  const CompensationConfig truth = calibration(30);
+  const double a = static_cast<double>(truth.a_q40), b = static_cast<double>(truth.b_q40);
+  auto scaled = [&](double f, double turn_deg) {
+    CompensationConfig c = truth;
+    const double t = turn_deg * 3.14159265358979323846 / 180;
+    c.a_q40 = std::llround(f * (a * std::cos(t) + b * std::sin(t)));
+    c.b_q40 = std::llround(f * (-a * std::sin(t) + b * std::cos(t)));
+    return c;
+  };
+  struct Case {
+    const char* name;
+    CompensationConfig in_force;
+    bool mismatch;
+  };
+  for (const double rate : {1.0, 100.0}) {
+    for (const Case& c : {Case{"scaled by 0.5", scaled(0.5, 0), true}, Case{"scaled by 2", scaled(2, 0), true},
+                          Case{"turned 30 deg", scaled(1, 30), true}, Case{"2 % large", scaled(1.02, 0), false},
+                          Case{"turned 3 deg", scaled(1, 3), false}, Case{"right", truth, false}}) {
+      SCOPED_TRACE(std::string(c.name) + ", " + std::to_string(rate));
+      OrientationCheckState st;
+      orientation_init(st, c.in_force, static_cast<std::uint32_t>(rate * 1000));
+      std::mt19937 g(9);
+      std::normal_distribution<double> n(0, 1);
+      const double ta = a / 1099511627776.0, tb = b / 1099511627776.0;
+      const double yz_sigma = 5000 / std::sqrt(rate);
+      double last_e = 0;
+      std::uint32_t flagged_from = 0;
+      for (int i = 0; i < static_cast<int>(60 * rate); ++i) {
+        const double y = yz_sigma * n(g), z = yz_sigma * n(g), e = 0.01 * n(g);
+        const double x = 11.7 / rate + ta * y + tb * z + e - last_e;
+        last_e = e;
+        OutputRecord r{static_cast<std::uint32_t>(i), 0, std::llround(x * 16777216.0), std::llround(y * 65536.0),
+                       std::llround(z * 65536.0), 0, 0, 1};
+        orientation_take_record(st, r, c.in_force);
+        if (st.mismatch && flagged_from == 0) flagged_from = static_cast<std::uint32_t>(i + 1);
+      }
+      EXPECT_GT(st.fit_verdicts, 0u);
+      EXPECT_EQ(st.mismatch, c.mismatch);
+      EXPECT_EQ((orientation_status_bits(st) & status_bits::kCalibrationMismatch) != 0, c.mismatch);
+      if (c.mismatch) {
+        EXPECT_LE(flagged_from, static_cast<std::uint32_t>((OrientationCheckState::kFitPoints + 1) * rate));  // a window of points, a second each
+      } else {
+        EXPECT_EQ(flagged_from, 0u);
+      }
+    }
+  }
+  // A moving gyro: the input swamps the estimate, whose own error is then
+  // too large to call even a calibration twice too large a mismatch.
+  OrientationCheckState st = feed(scaled(2, 0), 0, 1.0, 64, 5.0);
+  EXPECT_EQ(st.fit_verdicts, 2u);
+  EXPECT_FALSE(st.mismatch);
 }

@@ -40,6 +40,19 @@
 // the next estimate. Measured: 8 s to a verdict on the paper gyro, about
 // 30 s with the paper-noisy intrinsic noise.
 //
+// The same regression also checks that the calibration in force fits the
+// gyro at all (calibration health), over windows of a fixed 32 points (a
+// window judged at the first point whose standard error looks small enough
+// would pick those that underestimate it: on paper-noisy a right calibration
+// then read 5 sigma off once in 15 min): an estimate further from the
+// (a, b) in force than 10 % of its length and than 5 of its own standard
+// errors raises calibration_mismatch, and one within them clears it. A calibration of the
+// wrong size (scaled by 0.5 or 2: 100 % and 50 % off), turned (30 deg: 52 %
+// off) or of a rotated wiring (90 deg) is flagged; on the paper, paper-noisy
+// and 12-bit gyros the right one never is (tests/firmware/test_orientation_check.cpp).
+// The compensation in force is the one judged: the configured (a, b), or the
+// on-device estimator's once it solved.
+//
 // Per record (the output stage's hand-over, like the estimator): exact
 // int64 sums (X centred on the estimate's first point, Q.16 counts; Y, Z
 // Q.8 sample units); the solve once per point (second) in IEEE double only
@@ -55,6 +68,13 @@
 
 namespace rlg::fw {
 
+/// A set of points for the regression: the exact sums (X less the set's
+/// first X) and the sum of (X - x0)^2.
+struct OrientationPoints {
+  CovSums sums;
+  std::int64_t x0 = 0, xx = 0;
+};
+
 struct OrientationCheckState {
   static constexpr std::uint32_t kMinPoints = 8;    ///< points before the first solve
   static constexpr std::uint32_t kMaxPoints = 64;   ///< points without a verdict before starting again
@@ -67,12 +87,22 @@ struct OrientationCheckState {
   std::uint32_t group_n = 0;       ///< records in the current point
   bool group_clean = true;         ///< no flagged record in it
   std::int64_t gx = 0, gy = 0, gz = 0;  ///< its sums (X Q.24, Y, Z Q.16)
-  CovSums points;                  ///< the points' sums (X less x0)
-  std::int64_t x0 = 0, xx = 0;     ///< the first point's X, and the sum of (X - x0)^2
+  OrientationPoints points;        ///< the orientation's points since its last verdict
   bool reversed = false;           ///< the latest verdict
   std::uint32_t verdicts = 0;      ///< verdicts given
   double a_est = 0, b_est = 0;     ///< the latest solve's (a^, b^), counts per sample unit
   double rel_error = 0;            ///< and its standard error over |(a, b)|
+  static constexpr std::uint32_t kFitPoints = 32;   ///< points per calibration-health verdict (a fixed window)
+  static constexpr double kMaxMismatch = 0.10;      ///< the estimate this far from the (a, b) in force (of its length): a mismatch
+  /// ...and this many of its standard errors (of the vector, from the
+  /// window's own residual: 29 degrees of freedom): a right calibration's
+  /// estimate passes it with a probability under 1e-6 per verdict.
+  static constexpr double kMismatchSigmas = 5.0;
+  OrientationPoints fit;           ///< the calibration-health window's points
+  bool mismatch = false;           ///< the latest fit verdict: the calibration in force does not fit
+  std::uint32_t fit_verdicts = 0;  ///< fit verdicts given
+  coef_q40 force_a_q40 = 0, force_b_q40 = 0;  ///< the (a, b) in force at the last record
+  bool force_on = false;           ///< a compensation is in force
 };
 
 /// `reference`: the calibration configured (inactive when not enabled);
@@ -80,14 +110,15 @@ struct OrientationCheckState {
 void orientation_init(OrientationCheckState& st, const CompensationConfig& reference, std::uint32_t output_rate_millihz);
 
 /// One record (its status as the output stage made it, before the
-/// estimator's and this check's own bits): its X, Y, Z go into the current
-/// point; a complete point (a second without a flagged record) enters the
-/// regression, which may give a verdict.
-void orientation_take_record(OrientationCheckState& st, const OutputRecord& r);
+/// estimator's and this check's own bits) and the compensation in force for
+/// it: its X, Y, Z go into the current point; a complete point (a second
+/// without a flagged record) enters the regression, which may give verdicts.
+void orientation_take_record(OrientationCheckState& st, const OutputRecord& r, const CompensationConfig& in_force);
 
-/// status_bits::kOrientationReversed while the latest verdict says so.
+/// status_bits::kOrientationReversed and kCalibrationMismatch while the
+/// latest verdicts say so.
 inline std::uint32_t orientation_status_bits(const OrientationCheckState& st) {
-  return st.reversed ? status_bits::kOrientationReversed : 0U;
+  return (st.reversed ? status_bits::kOrientationReversed : 0U) | (st.mismatch ? status_bits::kCalibrationMismatch : 0U);
 }
 
 }  // namespace rlg::fw
