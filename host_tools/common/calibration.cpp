@@ -10,6 +10,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "records.hpp"
+#include "rlg/fw/status.hpp"
 #include "rlg/sim/json_fields.hpp"
 
 namespace rlg::host {
@@ -18,7 +20,9 @@ Calibration calibrate(const std::vector<Record>& records, const CalibrationOptio
   if (!(opt.sample_rate_hz > 0)) throw CalibrationError("the sample rate is needed (records header or --fs)");
   std::vector<const Record*> use;
   std::size_t flagged = 0;
+  std::uint32_t flags_seen = 0;
   for (const auto& r : records) {
+    flags_seen |= r.status;
     if (r.status != 0) {
       if (!opt.exclude_flagged) {
         throw CalibrationError(fmt::format("record {} has status 0x{:04x} (use the default exclusion of flagged "
@@ -32,12 +36,23 @@ Calibration calibrate(const std::vector<Record>& records, const CalibrationOptio
   Calibration c;
   c.records_excluded = flagged;
   c.records_used = use.size();
-  if (use.size() < 3) throw CalibrationError(fmt::format("only {} usable records: too short to calibrate", use.size()));
+  // Why the flagged records were left out, when they are why too few remain.
+  const std::string left_out =
+      flagged == 0 ? std::string()
+                   : fmt::format(" ({} flagged records left out: {}){}", flagged, status_names(flags_seen),
+                                 (flags_seen & fw::status_bits::kDynamicLockin) != 0
+                                     ? "; the gyro was in dynamic lock-in (its crossings repeat their phase every dither "
+                                       "cycle, as without noise injection): a and b cannot be measured there, calibrate "
+                                       "with noise injection on"
+                                     : "");
+  if (use.size() < 3) {
+    throw CalibrationError(fmt::format("only {} usable records: too short to calibrate{}", use.size(), left_out));
+  }
   const double period = use.size() > 1 ? (use.back()->t_end_s - use.front()->t_end_s) / static_cast<double>(use.size() - 1) : 0;
   c.span_s = use.back()->t_end_s - use.front()->t_end_s + period;
   if (c.span_s < opt.min_span_s) {
     throw CalibrationError(fmt::format("{:.1f} s of usable records is too short: at least {:.0f} s are needed "
-                                       "(the paper uses 10 min to 1 h)", c.span_s, opt.min_span_s));
+                                       "(the paper uses 10 min to 1 h){}", c.span_s, opt.min_span_s, left_out));
   }
   const auto n = static_cast<Eigen::Index>(use.size());
   Eigen::VectorXd X(n), Y(n), Z(n);
@@ -65,6 +80,7 @@ Calibration calibrate(const std::vector<Record>& records, const CalibrationOptio
   const Eigen::Matrix2d cov_ab = C.inverse() * var_resid / nn;
   c.a_se = std::sqrt(cov_ab(0, 0));
   c.b_se = std::sqrt(cov_ab(1, 1));
+  c.ab_cov = cov_ab(0, 1);
   c.explained_fraction = 1.0 - resid.squaredNorm() / dx.squaredNorm();
   // Records with absurd values (X = 1e308) overflow the sums: refuse rather
   // than hand a NaN on to the calibration file.
@@ -79,11 +95,24 @@ Calibration calibrate(const std::vector<Record>& records, const CalibrationOptio
   constexpr double kPi = 3.14159265358979323846;
   c.lockin_beat_rad_per_s = (2 * kPi / 4) * opt.sample_rate_hz * std::hypot(c.a, c.b);
   c.offset_angle_deg = (std::atan2(c.a, c.b) - kPi / 4) * 180.0 / kPi;
+  // Their standard errors to first order: the gradients of |(a, b)|,
+  // (a, b) / r, and of atan2(a, b), (b, -a) / r^2, through a and b's
+  // covariance.
+  const double r2 = c.a * c.a + c.b * c.b;
+  if (r2 > 0) {
+    const double len = std::sqrt(r2);
+    const double var_len = (c.a * c.a * cov_ab(0, 0) + 2 * c.a * c.b * cov_ab(0, 1) + c.b * c.b * cov_ab(1, 1)) / r2;
+    const double var_beta =
+        (c.b * c.b * cov_ab(0, 0) - 2 * c.a * c.b * cov_ab(0, 1) + c.a * c.a * cov_ab(1, 1)) / (r2 * r2);
+    c.lockin_beat_se_rad_per_s = c.lockin_beat_rad_per_s * std::sqrt(var_len > 0 ? var_len : 0.0) / len;
+    c.offset_angle_se_deg = std::sqrt(var_beta > 0 ? var_beta : 0.0) * 180.0 / kPi;
+  }
   if (opt.arcsec_per_count) {
     // One count = arcsec_per_count of rotation, 1/4 fringe: K = 1 / (4 * count in rad) fringes per rad.
     const double count_rad = *opt.arcsec_per_count * kPi / (180.0 * 3600.0);
     const double K = 1.0 / (4.0 * count_rad);
     c.lockin_deg_per_h = c.lockin_beat_rad_per_s / (2 * kPi * K) * 180.0 / kPi * 3600.0;
+    c.lockin_se_deg_per_h = c.lockin_beat_se_rad_per_s / (2 * kPi * K) * 180.0 / kPi * 3600.0;
   }
   return c;
 }

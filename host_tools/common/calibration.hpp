@@ -31,9 +31,13 @@ struct Calibration {
   std::size_t records_used = 0;
   std::size_t records_excluded = 0; ///< flagged records left out
   double span_s = 0;                ///< calibration length
+  double ab_cov = 0;                ///< the covariance of a and b (with a_se^2, b_se^2 the estimate's covariance)
   double lockin_beat_rad_per_s = 0; ///< W_L
+  double lockin_beat_se_rad_per_s = 0;  ///< its standard error (from a, b's covariance, to first order)
   std::optional<double> lockin_deg_per_h;   ///< needs the scale factor
+  std::optional<double> lockin_se_deg_per_h;
   double offset_angle_deg = 0;
+  double offset_angle_se_deg = 0;   ///< its standard error (to first order)
 };
 
 struct CalibrationOptions {

@@ -20,38 +20,20 @@ namespace rlg::host {
 
 namespace {
 
-/// Keeps the truth periods and, per period, the eq. 3 lock-in error of the
-/// crossings in it. A crossing belongs to the first period that ends at or
-/// after its zero-rate instant (as the simulator's validator counts them);
-/// crossings arrive after the rate peak that follows them, so one can come
-/// after its period has ended.
+/// Keeps the truth periods with their floor, and counts the crossings.
 class FloorSink final : public sim::TruthSink {
  public:
   explicit FloorSink(double fs) : fs_(fs) {}
-  void on_crossing(const sim::CrossingTruth& c) override {
-    ++crossings;
-    const double e = sim::stationary_phase_error_rad(c) / sim::kTwoPi;
-    // Search back: the period is the last or one of the last few.
-    std::size_t k = periods.size();
-    while (k > 0 && c.time_s <= end_s_[k - 1]) --k;
-    if (k < periods.size()) {
-      periods[k].lockin_fringes += e;
-    } else {
-      pending_ += e;
-    }
-  }
+  void on_crossing(const sim::CrossingTruth&) override { ++crossings; }
   void on_period(const sim::PeriodTruth& p) override {
-    periods.push_back({static_cast<std::uint64_t>(std::llround(p.t_end_s * fs_)), p.dither_free_fringes, pending_});
-    end_s_.push_back(p.t_end_s);
-    pending_ = 0;
+    periods.push_back({static_cast<std::uint64_t>(std::llround(p.t_end_s * fs_)), p.dither_free_fringes,
+                       sim::truth_floor_fringes(p)});
   }
   std::vector<TruthPeriod> periods;
   std::uint64_t crossings = 0;
 
  private:
   double fs_;
-  double pending_ = 0;
-  std::vector<double> end_s_;
 };
 
 /// The firmware on the simulator's stream through the shared run loop, the
@@ -127,12 +109,24 @@ ExperimentRun run_experiment(const sim::Scenario& s, const fw::PipelineConfig& c
   return run;
 }
 
-std::vector<double> truth_floor_rate_deg_h(const ExperimentRun& run) {
+std::vector<double> truth_floor_rate_deg_h(const ExperimentRun& run, const std::vector<const Record*>& records) {
   std::vector<double> out;
-  out.reserve(run.truth.size());
-  // fringes -> arcsec (4 counts per fringe), per period -> per s: arcsec/s = deg/h.
-  const double k = 4.0 * run.arcsec_per_count / run.truth_period_s;
-  for (const auto& p : run.truth) out.push_back((p.dither_free_fringes - p.lockin_fringes) * k);
+  out.reserve(records.size());
+  const double period_s = static_cast<double>(run.output_period_samples) / run.fs;
+  // fringes -> arcsec (4 counts per fringe), per record -> per s: arcsec/s = deg/h.
+  const double k = 4.0 * run.arcsec_per_count / period_s;
+  std::size_t ti = 0;
+  for (const Record* r : records) {
+    const auto end = static_cast<std::uint64_t>(std::llround(r->t_end_s * run.fs));
+    const std::uint64_t start = end - run.output_period_samples;
+    while (ti < run.truth.size() && run.truth[ti].end_sample <= start) ++ti;
+    double sum = 0;
+    std::size_t tj = ti;
+    for (; tj < run.truth.size() && run.truth[tj].end_sample <= end; ++tj) sum += run.truth[tj].floor_fringes;
+    // The truth periods must tile the record's period: one ending at its end.
+    if (tj == ti || run.truth[tj - 1].end_sample != end) return {};
+    out.push_back(sum * k);
+  }
   return out;
 }
 

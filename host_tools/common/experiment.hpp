@@ -34,7 +34,7 @@ fw::PipelineConfig pipeline_config(const sim::Scenario& s, const FirmwareOptions
 struct TruthPeriod {
   std::uint64_t end_sample;      ///< the sample index at the period's end
   double dither_free_fringes;    ///< the case angle increment (simulator truth)
-  double lockin_fringes;         ///< sum of the eq. 3 lock-in errors of the crossings in it, fringes
+  double floor_fringes;          ///< sim::truth_floor_fringes() of the period
 };
 
 struct ExperimentRun {
@@ -56,13 +56,12 @@ using Progress = std::function<void(double fraction, double speed)>;
 /// `cfg`, collect the records and the truth. No file is written.
 ExperimentRun run_experiment(const sim::Scenario& s, const fw::PipelineConfig& cfg, const Progress& progress = {});
 
-/// The truth floor's rate series, deg/h, one value per truth period: the case
-/// angle minus the lock-in part of the crossing errors, i.e. input plus
-/// intrinsic noise. The lock-in part of each crossing is the stationary-phase
-/// error (eq. 3) of the crossing's true phase, psi'' and lock-in: the
-/// simulator's own error_rad also holds the intrinsic noise of the half
-/// cycle, so subtracting it would leave the input alone.
-std::vector<double> truth_floor_rate_deg_h(const ExperimentRun& run);
+/// The truth floor's rate series over the periods of `records` (the ones a
+/// reading of G uses), deg/h, one value per record (sim::truth_floor_fringes():
+/// input plus intrinsic noise, summed over the truth periods in the
+/// record's period): G and its floor read over the same seconds. Empty when
+/// the truth periods do not tile the output period.
+std::vector<double> truth_floor_rate_deg_h(const ExperimentRun& run, const std::vector<const Record*>& records);
 
 /// X against the truth: over every span between instants that are both a
 /// record end and a truth-period end (and whose records are all unflagged),

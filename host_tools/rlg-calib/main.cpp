@@ -54,20 +54,29 @@ int main(int argc, char** argv) {
         {"a", c.a}, {"b", c.b}, {"a_se", c.a_se}, {"b_se", c.b_se},
         {"a_q40", a_q40}, {"b_q40", b_q40},
         {"fixed_point", "G_q24 = X_q24 - ((a_q40 * Y_q16 + b_q40 * Z_q16) >> 32); a, b in counts per sample unit"},
+        {"ab_cov", c.ab_cov},
         {"lockin_beat_rad_per_s", c.lockin_beat_rad_per_s},
+        {"lockin_beat_se_rad_per_s", c.lockin_beat_se_rad_per_s},
         {"offset_angle_deg", c.offset_angle_deg},
+        {"offset_angle_se_deg", c.offset_angle_se_deg},
         {"explained_fraction", c.explained_fraction},
         {"records_used", c.records_used}, {"records_excluded", c.records_excluded},
         {"span_s", c.span_s}, {"sample_rate_hz", opt.sample_rate_hz}, {"records_file", records_file}};
-    if (c.lockin_deg_per_h) j["lockin_deg_per_h"] = *c.lockin_deg_per_h;
+    if (c.lockin_deg_per_h) {
+      j["lockin_deg_per_h"] = *c.lockin_deg_per_h;
+      j["lockin_se_deg_per_h"] = *c.lockin_se_deg_per_h;
+    }
     rlg::host::OutputFile file(out);  // whole or not at all; every write checked
     file.write(j.dump(2) + "\n");
     file.commit();
     fmt::print("rlg-calib: {} records over {:.0f} s ({} flagged left out)\n", c.records_used, c.span_s, c.records_excluded);
     fmt::print("  a = {:.6e} +- {:.1e}, b = {:.6e} +- {:.1e} counts per sample unit\n", c.a, c.a_se, c.b, c.b_se);
-    fmt::print("  lock-in {} ({:.3f} rad/s of beat), offset angle {:.3f} deg; a Y + b Z explains {:.2f} % of var(X)\n",
-               c.lockin_deg_per_h ? fmt::format("{:.3f} deg/h", *c.lockin_deg_per_h) : std::string("(give --arcsec-per-count for deg/h)"),
-               c.lockin_beat_rad_per_s, c.offset_angle_deg, 100.0 * c.explained_fraction);
+    fmt::print("  lock-in {} ({:.3f} +- {:.3f} rad/s of beat), offset angle {:.3f} +- {:.3f} deg; a Y + b Z explains "
+               "{:.2f} % of var(X)\n",
+               c.lockin_deg_per_h ? fmt::format("{:.3f} +- {:.3f} deg/h", *c.lockin_deg_per_h, *c.lockin_se_deg_per_h)
+                                  : std::string("(give --arcsec-per-count for deg/h)"),
+               c.lockin_beat_rad_per_s, c.lockin_beat_se_rad_per_s, c.offset_angle_deg, c.offset_angle_se_deg,
+               100.0 * c.explained_fraction);
     fmt::print("  wrote {}\n", out);
   } catch (const rlg::host::RecordsError& e) {
     fmt::print(stderr, "rlg-calib: bad records: {}\n", e.what());

@@ -131,7 +131,7 @@ struct FloorTruth final : rlg::sim::TruthSink {
   double acc = 0;
   double next_end_s = 1.0;
   void on_period(const rlg::sim::PeriodTruth& p) override {
-    acc += p.input_fringes + p.intrinsic_fringes;
+    acc += rlg::sim::truth_floor_fringes(p);
     if (p.t_end_s >= next_end_s - 1e-9) {
       per_s.push_back(acc);
       acc = 0;

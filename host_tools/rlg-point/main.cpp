@@ -189,12 +189,14 @@ json run_point(const Point& p, bool quiet) {
   }
   // Before (X) and after (G) from the unflagged records, as rlg-paper does.
   std::vector<double> x, g;
+  std::vector<const host::Record*> used;
   std::uint32_t status_or = 0;
-  std::vector<std::uint64_t> bit_counts(16, 0);  // every bit of the 16-bit record status (the named ones become columns)
+  std::vector<std::uint64_t> bit_counts(32, 0);  // every bit of the 32-bit record status (the named ones become columns)
   for (const auto& r : run.records) {
     status_or |= r.status;
     for (std::size_t b = 0; b < bit_counts.size(); ++b) bit_counts[b] += (r.status >> b) & 1U;
     if (r.status != 0) continue;
+    used.push_back(&r);
     x.push_back(r.x_counts * k);
     if (cal) g.push_back((r.x_counts - cal->a * r.y_samples - cal->b * r.z_samples) * k);
   }
@@ -204,8 +206,8 @@ json run_point(const Point& p, bool quiet) {
   const auto few = [](const std::vector<double>& v) { return v.size() < 8; };
   const host::ArwReadings ax = few(x) ? host::ArwReadings{} : host::arw_readings(x, tau0, &adev_x);
   const host::ArwReadings ag = !cal || few(g) ? host::ArwReadings{} : host::arw_readings(g, tau0, &adev_g);
-  const std::vector<double> floor_rate = host::truth_floor_rate_deg_h(run);
-  const host::ArwReadings af = few(floor_rate) ? host::ArwReadings{} : host::arw_readings(floor_rate, run.truth_period_s, &adev_f);
+  const std::vector<double> floor_rate = host::truth_floor_rate_deg_h(run, used);
+  const host::ArwReadings af = few(floor_rate) ? host::ArwReadings{} : host::arw_readings(floor_rate, tau0, &adev_f);
   const auto arw_x = ax.arw, arw_g = ag.arw, arw_floor = af.arw;
   row["arw_before_deg_rt_h"] = opt(arw_x);
   row["arw_after_deg_rt_h"] = opt(arw_g);
@@ -227,17 +229,23 @@ json run_point(const Point& p, bool quiet) {
   row["b"] = opt(cal ? std::optional<double>(cal->b) : std::nullopt);
   row["lockin_true_deg_h"] = p.scenario.lockin_deg_per_h;
   row["offset_angle_true_deg"] = p.scenario.offset_angle_deg;
-  std::optional<double> lockin, lockin_err, offset, offset_err;
+  std::optional<double> lockin, lockin_err, lockin_se, offset, offset_err, offset_se;
   if (cal) {
     lockin = cal->lockin_deg_per_h;
-    if (lockin && p.scenario.lockin_deg_per_h > 0) lockin_err = 100.0 * (*lockin / p.scenario.lockin_deg_per_h - 1.0);
+    if (lockin && p.scenario.lockin_deg_per_h > 0) {
+      lockin_err = 100.0 * (*lockin / p.scenario.lockin_deg_per_h - 1.0);
+      lockin_se = 100.0 * *cal->lockin_se_deg_per_h / p.scenario.lockin_deg_per_h;
+    }
     offset = cal->offset_angle_deg;
     offset_err = std::remainder(*offset - p.scenario.offset_angle_deg, 360.0);
+    offset_se = cal->offset_angle_se_deg;
   }
   row["lockin_est_deg_h"] = opt(lockin);
   row["lockin_error_percent"] = opt(lockin_err);
+  row["lockin_se_percent"] = opt(lockin_se);
   row["offset_angle_est_deg"] = opt(offset);
   row["offset_angle_error_deg"] = opt(offset_err);
+  row["offset_angle_se_deg"] = opt(offset_se);
   const auto xe = host::x_error_vs_truth(run);
   row["x_error_rms_counts"] = opt(xe ? std::optional<double>(xe->rms_counts) : std::nullopt);
   row["x_error_periods"] = xe ? xe->spans : 0;

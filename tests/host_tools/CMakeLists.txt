@@ -141,6 +141,11 @@ rlg_project_options(test_allan)
 target_compile_options(test_allan PRIVATE -Wno-conversion -Wno-double-promotion)
 gtest_discover_tests(test_allan DISCOVERY_TIMEOUT 60)
 
+# One truth floor: rlg-paper and rlg-point give the same floor and ARW for the same run (issue 21, item 9).
+add_test(NAME rlg_paper.same_floor_as_rlg_point
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_floor_agree.py $<TARGET_FILE:rlg-paper>
+                 $<TARGET_FILE:rlg-point> ${out}/floor_agree -d 120)
+set_tests_properties(rlg_paper.same_floor_as_rlg_point PROPERTIES PASS_REGULAR_EXPRESSION "floor_agree: ok")
 add_test(NAME rlg_paper.short_experiment COMMAND rlg-paper -d 120 -o ${out}/paper)
 set_tests_properties(rlg_paper.short_experiment PROPERTIES
   PASS_REGULAR_EXPRESSION "ARW before compensation, deg/rt h +[0-9.]+e-03 .*lock-in true, deg/h +109.00")

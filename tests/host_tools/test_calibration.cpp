@@ -14,6 +14,7 @@
 
 #include "../firmware/fw_sim_harness.hpp"
 #include "calibration.hpp"
+#include "rlg/fw/status.hpp"
 #include "fw_record.hpp"
 #include "output_file.hpp"
 #include "pipeline_setup.hpp"
@@ -79,6 +80,52 @@ TEST(Calibration, RecoversAAndBWithHonestStandardErrors) {
     }
   }
   EXPECT_GE(within, 30);  // ~2-sigma coverage of both: about 36 of 40
+}
+
+// The lock-in and the offset angle with their standard errors (from a, b's
+// covariance): over 200 calibrations their errors scatter as the standard
+// errors say (the normalised errors' rms within 15 % of 1).
+TEST(Calibration, TheLockInAndOffsetAngleComeWithHonestStandardErrors) {
+  double a = 0, b = 0;
+  paper_ab(282.742, 30.0, 2e6, a, b);
+  CalibrationOptions opt;
+  opt.sample_rate_hz = 2e6;
+  opt.arcsec_per_count = 2.42219 / 4;
+  const Calibration first = calibrate(synthetic(a, b, 0.005, 1800, 1), opt);
+  double zl = 0, zb = 0;
+  const int n = 200;
+  for (std::uint32_t seed = 1; seed <= n; ++seed) {
+    const Calibration c = calibrate(synthetic(a, b, 0.005, 1800, seed), opt);
+    ASSERT_GT(*c.lockin_se_deg_per_h, 0.0);
+    ASSERT_GT(c.offset_angle_se_deg, 0.0);
+    zl += std::pow((*c.lockin_deg_per_h - 109.0) / *c.lockin_se_deg_per_h, 2);
+    zb += std::pow((c.offset_angle_deg - 30.0) / c.offset_angle_se_deg, 2);
+  }
+  std::printf("lock-in %.4f +- %.4f deg/h, offset angle %.4f +- %.4f deg; normalised error rms over %d: %.3f, %.3f\n",
+              *first.lockin_deg_per_h, *first.lockin_se_deg_per_h, first.offset_angle_deg, first.offset_angle_se_deg, n,
+              std::sqrt(zl / n), std::sqrt(zb / n));
+  EXPECT_NEAR(std::sqrt(zl / n), 1.0, 0.15);
+  EXPECT_NEAR(std::sqrt(zb / n), 1.0, 0.15);
+}
+
+// Records of a gyro in dynamic lock-in carry dynamic_lockin: calibration is
+// refused, and the refusal says why.
+TEST(Calibration, RecordsInDynamicLockInAreRefusedWithTheReason) {
+  double a = 0, b = 0;
+  paper_ab(282.742, 30.0, 2e6, a, b);
+  std::vector<Record> r = synthetic(a, b, 0.005, 600, 3);
+  for (auto& x : r) x.status = rlg::fw::status_bits::kDynamicLockin;
+  CalibrationOptions opt;
+  opt.sample_rate_hz = 2e6;
+  try {
+    (void)calibrate(r, opt);
+    ADD_FAILURE() << "calibrated on records in dynamic lock-in";
+  } catch (const CalibrationError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("only 0 usable records"), std::string::npos) << m;
+    EXPECT_NE(m.find("600 flagged records left out: dynamic_lockin"), std::string::npos) << m;
+    EXPECT_NE(m.find("calibrate with noise injection on"), std::string::npos) << m;
+  }
 }
 
 TEST(Calibration, RefusesWhatCannotBeCalibrated) {

@@ -125,8 +125,8 @@ def main(rlg_point, work):
         t.check(v["at_floor"] == (0.90 <= paper["after_over_floor"] <= 1.10) and not v["flagged"]
                 and v["calibrated"] == (abs(paper["lockin_error_percent"]) <= 1.0),
                 f"envelope of the paper's point follows its row ({v['at_floor']}, {v['calibrated']}, {v['flagged']})")
-    good = {"after_over_floor": 1.02, "lockin_error_percent": -0.4, "records": 100, "records_unflagged": 100,
-            "improvement": 5.0}
+    good = {"after_over_floor": 1.02, "lockin_error_percent": -0.4, "lockin_se_percent": 0.3, "records": 100,
+            "records_unflagged": 100, "improvement": 5.0}
     off = dict(good, after_over_floor=1.3)
     unmeasured = dict(good, after_over_floor=None)
     flagged = dict(good, records_unflagged=0, flag_crossing_rejected=100, after_over_floor=None,
@@ -140,6 +140,15 @@ def main(rlg_point, work):
             and c[3]["flags"] == ["crossing_rejected"],
             "envelope verdicts: every seed at the floor, one seed off (unflagged off floor), one unmeasured, "
             "all flagged, one seed's calibration 1.5 % off, one seed far below the floor (unflagged off floor)")
+    # The calibration against its own statistics: 1.5 % off with a standard error of 0.6 % is within 3 of
+    # them (a longer calibration would do), with 0.3 % it is 5 of them (a bias); a row without one says nothing.
+    st = [envelope.classify(x) for x in ([good, dict(good, lockin_error_percent=1.5, lockin_se_percent=0.6)],
+                                         [good, dict(good, lockin_error_percent=1.5)],
+                                         [good, dict(good, lockin_se_percent=None)])]
+    t.check([(x["calibrated"], x["within_stats"], round(x["lockin_error_sigmas_max"], 2)) for x in st]
+            == [(False, True, 2.5), (False, False, 5.0), (True, False, 1.33)],
+            f"envelope: calibration within 3 standard errors or not "
+            f"{[(x['calibrated'], x['within_stats'], x['lockin_error_sigmas_max']) for x in st]}")
 
     # Bad input, named.
     bad = {"scenario": {"adc": {"bitz": 12}}, "seed": 1, "duration_s": 5}

@@ -57,6 +57,12 @@ struct PeriodTruth {
   double intrinsic_fringes;
 };
 
+/// The truth floor of one truth period, fringes: what a perfect lock-in
+/// compensation leaves, the input plus the intrinsic noise (exact: the case
+/// angle less the true crossing errors). The one definition rlg-paper and
+/// rlg-point both read.
+inline double truth_floor_fringes(const PeriodTruth& p) { return p.input_fringes + p.intrinsic_fringes; }
+
 /// Receives truth as it is produced. Crossings arrive when the rate peak
 /// after them has passed (their error is known then).
 class TruthSink {
