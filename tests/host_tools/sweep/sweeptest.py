@@ -89,13 +89,24 @@ def wait_for(cond, timeout, what, interval=0.05):
 def rows(folder):
     """The table as it is now. Read in one open: the sweep replaces the file
     whole (temporary file, rename) after every row, and a reader that opens
-    the path twice (pyarrow's footer, then its pages) can meet two versions."""
+    the path twice (pyarrow's footer, then its pages) can meet two versions.
+
+    The open file is Arrow's own (pa.OSFile), not Python bytes in a
+    pa.BufferReader: Arrow's decoding tasks hold the reader and drop their
+    last reference to it on a pool thread, a moment after read_table has
+    returned. A reader that wraps a Python object then takes the GIL in that
+    thread; if the interpreter is finalizing by then, Python ends the thread
+    with pthread_exit, whose unwinding through Arrow's noexcept destructor is
+    std::terminate: "terminate called without an active exception", exit 134
+    after every check had passed (1 to 2 % of short scripts that read the
+    table 20 times; 4 of 6 runs of rlg_sweep.dask_cluster under a loaded ctest)."""
     p = Path(folder) / "results.parquet"
     try:
-        data = p.read_bytes()
+        f = pa.OSFile(str(p))
     except FileNotFoundError:
         return {}
-    return {r["key"]: r for r in pq.read_table(pa.BufferReader(data)).to_pylist()}
+    with f:
+        return {r["key"]: r for r in pq.read_table(f).to_pylist()}
 
 
 def comparable(row):
