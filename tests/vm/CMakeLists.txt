@@ -48,6 +48,11 @@ function(rlg_add_vm_test)
   if(NOT VT_TIMEOUT)
     set(VT_TIMEOUT 300)
   endif()
+  # Sanitizer builds (the debug preset: -O0, ASan, UBSan) run far slower in
+  # the guest: vm_gyrod_binding's daemon takes 56 s for its 0.6 s capture.
+  if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=")
+    math(EXPR VT_TIMEOUT "${VT_TIMEOUT} * 4")
+  endif()
   set(args --cache ${cache} --timeout ${VT_TIMEOUT} --payload ${VT_PAYLOAD}
       --out-dir ${CMAKE_CURRENT_BINARY_DIR}/${VT_NAME})
   if(VT_MEM)

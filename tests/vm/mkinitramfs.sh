@@ -8,7 +8,10 @@
 #                       [--payload-timeout S]
 #   KDIR      a folder printed by fetch-kernel.sh
 #   --bin     an executable, copied to /opt/rlg/bin/NAME (default: its file
-#             name) with every shared library ldd lists (static ones alone)
+#             name) with every shared library ldd lists (static ones alone);
+#             an ELF file goes in without its debug information (objcopy
+#             --strip-debug: an ASan build's rlg-gyrod is 43 MB with it, 30
+#             without; the symbol table stays for the sanitizers' reports)
 #   --file    a file or folder, copied to /opt/rlg/in/DEST (default: its name)
 #   --module  a kernel module to load after the standard ones (with its
 #             dependencies, in modprobe order)
@@ -42,7 +45,7 @@ done
 [ -n "$payload" ] && [ -f "$payload" ] || die "--payload '$payload' is not a file"
 busybox=$(command -v busybox) || die "busybox is not installed (Debian package busybox-static)"
 ldd "$busybox" >/dev/null 2>&1 && die "$busybox is dynamically linked: install busybox-static"
-for tool in cpio modprobe ldd; do command -v $tool >/dev/null || die "'$tool' is not installed"; done
+for tool in cpio modprobe ldd objcopy readelf; do command -v $tool >/dev/null || die "'$tool' is not installed"; done
 
 abi=$(cat "$kdir/abi")
 root=$(mktemp -d "${TMPDIR:-/tmp}/rlg-initramfs.XXXXXX")
@@ -85,6 +88,9 @@ for spec in "${bins[@]}"; do
   [ "$spec" != "$src" ] && name=${spec#*:}
   [ -f "$src" ] && [ -x "$src" ] || die "--bin '$src' is not an executable file"
   cp "$src" "$root/opt/rlg/bin/$name"
+  if readelf -h "$src" >/dev/null 2>&1; then
+    objcopy --strip-debug "$root/opt/rlg/bin/$name" || die "objcopy --strip-debug $src failed"
+  fi
   if ldd_out=$(ldd "$src" 2>&1); then
     while read -r line; do
       case $line in

@@ -13,7 +13,9 @@
 #   --cache DIR          kernel cache (default: $RLG_VM_CACHE or build/vm-cache)
 #   --kernel-dir KDIR    use this fetch-kernel.sh folder, do not fetch
 #   --timeout S          wall-clock limit of the whole VM run (default 300)
-#   --mem MB             guest memory (default 512)
+#   --mem MB             guest memory (default 512; raised to what the initramfs
+#                        needs: twice its size, while the guest unpacks it, plus
+#                        384 MB to run in)
 #   --disk-mb MB         size of the results disk (default 256)
 # Exit status: the payload's (0 = pass); 124 when the VM hit the timeout;
 # 3 when the guest's setup failed or its markers are missing.
@@ -41,6 +43,7 @@ done
 [ -n "$payload" ] || die "--payload is required"
 [ -n "$out_dir" ] || die "--out-dir is required"
 case $timeout_s in ''|*[!0-9]*) die "--timeout '$timeout_s' is not a whole number of seconds" ;; esac
+case $mem in ''|*[!0-9]*) die "--mem '$mem' is not a whole number of MB" ;; esac
 command -v qemu-system-x86_64 >/dev/null || die "qemu-system-x86_64 is not installed (Debian package qemu-system-x86)"
 
 now() { date +%s.%N; }
@@ -65,6 +68,15 @@ t1=$(now)
   --token "$token" --payload-timeout "$inner" "${pass[@]}" || die "mkinitramfs.sh failed"
 t_initramfs=$(elapsed "$t1")
 truncate -s "${disk_mb}M" "$out_dir/results.img"
+# The guest holds the archive and the files unpacked from it at once; short of
+# that memory it reports "Initramfs unpacking failed: write error" and boots
+# without the files (the ASan binaries of the debug preset made 176 MB).
+initramfs_mb=$(( ($(stat -c %s "$out_dir/initramfs.cpio") + 1048575) / 1048576 ))
+needed_mb=$((2 * initramfs_mb + 384))
+if [ "$mem" -lt "$needed_mb" ]; then
+  echo "run-vm: guest memory ${needed_mb} MB for a ${initramfs_mb} MB initramfs (asked: ${mem} MB)" >&2
+  mem=$needed_mb
+fi
 
 kernel=$kdir/vmlinux
 [ -f "$kernel" ] || kernel=$kdir/vmlinuz
