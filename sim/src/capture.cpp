@@ -93,54 +93,70 @@ CaptureWriter::~CaptureWriter() = default;  // files not finished are removed by
 void CaptureWriter::write_samples(std::span<const std::int16_t> interleaved) {
   static_assert(std::endian::native == std::endian::little, "capture writer assumes a little-endian host");
   if (stream_) {
-    const auto* p = reinterpret_cast<const unsigned char*>(interleaved.data());
-    const std::size_t n = interleaved.size() * sizeof(std::int16_t);
-    for (std::size_t done = 0; done < n;) {
-      const ssize_t w = ::write(stream_->fd, p + done, n - done);
-      if (w > 0) {
-        done += static_cast<std::size_t>(w);
-      } else if (w < 0 && errno == EINTR) {
-        continue;
-      } else if (w < 0 && errno == EPIPE) {
-        throw StreamClosedError(fmt::format("{}: the reader closed the stream (broken pipe) after {} sample pairs",
-                                            stream_->name, pairs_ + static_cast<std::int64_t>(done / 4)));
-      } else {
-        throw CaptureWriteError(fmt::format("{}: write failed after {} sample pairs: {}", stream_->name,
-                                            pairs_ + static_cast<std::int64_t>(done / 4),
-                                            w < 0 ? std::strerror(errno) : "nothing written"));
-      }
+    write_stream(interleaved);
+  } else {
+    try {
+      bin_->write_bytes(interleaved.data(), interleaved.size() * sizeof(std::int16_t));
+    } catch (const host::OutputError& e) {
+      throw CaptureWriteError(e.what());
     }
     pairs_ += static_cast<std::int64_t>(interleaved.size() / 2);
-    return;
   }
-  try {
-    bin_->write_bytes(interleaved.data(), interleaved.size() * sizeof(std::int16_t));
-  } catch (const host::OutputError& e) {
-    throw CaptureWriteError(e.what());
+  write_truth_so_far();
+}
+
+void CaptureWriter::write_stream(std::span<const std::int16_t> interleaved) {
+  const auto* p = reinterpret_cast<const unsigned char*>(interleaved.data());
+  const std::size_t n = interleaved.size() * sizeof(std::int16_t);
+  for (std::size_t done = 0; done < n;) {
+    const ssize_t w = ::write(stream_->fd, p + done, n - done);
+    if (w > 0) {
+      done += static_cast<std::size_t>(w);
+      continue;
+    }
+    if (w < 0 && errno == EINTR) continue;
+    const int err = w < 0 ? errno : 0;
+    pairs_ += static_cast<std::int64_t>(done / 4);  // the whole pairs the stream took
+    if (err == EPIPE) {
+      write_truth_so_far();
+      throw StreamClosedError(fmt::format("{}: the reader closed the stream (broken pipe) after {} sample pairs",
+                                          stream_->name, pairs_));
+    }
+    throw CaptureWriteError(fmt::format("{}: write failed after {} sample pairs: {}", stream_->name, pairs_,
+                                        err != 0 ? std::strerror(err) : "nothing written"));
   }
   pairs_ += static_cast<std::int64_t>(interleaved.size() / 2);
 }
 
-void CaptureWriter::on_crossing(const CrossingTruth& c) {
+void CaptureWriter::write_truth_so_far() {
+  const double written_s = static_cast<double>(pairs_) / sim_.scenario().sample_rate_hz;
   try {
-    crossings_->write(fmt::format("{},{:.12f},{},{:.12f},{:.9e},{:.12f},{:.12f},{:.9f},{:.12e}\n", c.index, c.time_s,
-                                  c.direction, c.psi_lock_rad, c.psi_dd_rad_per_s2, c.psi_h1_rad, c.psi_h2_rad,
-                                  c.lockin_rad_per_s, c.error_rad));
+    for (const PendingRow& row : pending_) {
+      if (row.time_s <= written_s) row.file->write(row.line);
+    }
   } catch (const host::OutputError& e) {
     throw CaptureWriteError(e.what());
   }
+  std::erase_if(pending_, [written_s](const PendingRow& row) { return row.time_s <= written_s; });
+}
+
+void CaptureWriter::on_crossing(const CrossingTruth& c) {
+  pending_.push_back({c.time_s, crossings_.get(),
+                      fmt::format("{},{:.12f},{},{:.12f},{:.9e},{:.12f},{:.12f},{:.9f},{:.12e}\n", c.index, c.time_s,
+                                  c.direction, c.psi_lock_rad, c.psi_dd_rad_per_s2, c.psi_h1_rad, c.psi_h2_rad,
+                                  c.lockin_rad_per_s, c.error_rad)});
 }
 
 void CaptureWriter::on_period(const PeriodTruth& p) {
-  try {
-    periods_->write(fmt::format("{},{:.9f},{:.12f},{:.12f},{:.12f},{:.9f},{:.12e}\n", p.index, p.t_end_s, p.raw_fringes,
-                                p.dither_free_fringes, p.input_fringes, p.dither_angle_end_arcsec, p.intrinsic_fringes));
-  } catch (const host::OutputError& e) {
-    throw CaptureWriteError(e.what());
-  }
+  pending_.push_back({p.t_end_s, periods_.get(),
+                      fmt::format("{},{:.9f},{:.12f},{:.12f},{:.12f},{:.9f},{:.12e}\n", p.index, p.t_end_s,
+                                  p.raw_fringes, p.dither_free_fringes, p.input_fringes, p.dither_angle_end_arcsec,
+                                  p.intrinsic_fringes)});
 }
 
 void CaptureWriter::finish(const nlohmann::json& extra) {
+  write_truth_so_far();  // rows past the last pair written are not the capture's
+  pending_.clear();
   nlohmann::json side = make_sidecar(sim_, pairs_, "capture.bin");
   if (stream_) {
     side.erase("data_file");  // nothing on disk to replay: the sidecar says where the samples went

@@ -9,7 +9,9 @@
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <span>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -42,6 +44,12 @@ struct SampleStream {
 /// whole or not at all (host_tools' OutputFile: a temporary file beside the
 /// target, every write checked, renamed by finish()). A writer destroyed
 /// without finish() (an error, a refusal) leaves the folder as it was.
+///
+/// The truth files never run ahead of the samples: a truth row is written
+/// once the samples up to its time are (the simulator reports a block's
+/// truth while it makes the block, before write_samples), so a capture cut
+/// short, by a signal between blocks or by a stream's reader in the middle
+/// of one, keeps the truth of exactly the pairs written.
 class CaptureWriter final : public TruthSink {
  public:
   /// Refuses (CaptureWriteError, before anything is created) a capture that
@@ -49,9 +57,10 @@ class CaptureWriter final : public TruthSink {
   /// against its free space, with both numbers in the message.
   CaptureWriter(const std::filesystem::path& dir, const Simulator& sim);
   /// The samples go to `stream` (every write checked; a closed reader is a
-  /// StreamClosedError), the sidecar and the truth files to `dir`; the
-  /// sidecar then names the stream (data_stream) instead of a data_file, and
-  /// its sample_pairs is what was written.
+  /// StreamClosedError, after which pairs_written() counts the whole pairs
+  /// the stream took and finish() may still be called), the sidecar and the
+  /// truth files to `dir`; the sidecar then names the stream (data_stream)
+  /// instead of a data_file, and its sample_pairs is what was written.
   CaptureWriter(const std::filesystem::path& dir, const Simulator& sim, SampleStream stream);
   ~CaptureWriter() override;
   CaptureWriter(const CaptureWriter&) = delete;
@@ -75,7 +84,17 @@ class CaptureWriter final : public TruthSink {
   std::unique_ptr<host::OutputFile> periods_;
   std::int64_t pairs_ = 0;
   std::optional<SampleStream> stream_;
+  /// Truth rows whose samples are not written yet, in the order they came.
+  struct PendingRow {
+    double time_s;
+    host::OutputFile* file;
+    std::string line;
+  };
+  std::vector<PendingRow> pending_;
   void open_files(bool with_bin);
+  void write_stream(std::span<const std::int16_t> interleaved);
+  /// Write the pending rows up to the end of the pairs written.
+  void write_truth_so_far();
 };
 
 /// The bytes a whole capture of `sim` takes on disk: the samples (4 per
