@@ -315,6 +315,32 @@ void apply_override(json& doc, const std::string& assignment) {
   }
 }
 
+void apply_overrides(json& doc, const std::vector<std::string>& assignments) {
+  const json input_before = doc.is_object() && doc.contains("input") ? doc["input"] : json();
+  std::set<std::string> input_fields_set;
+  for (const auto& a : assignments) {
+    apply_override(doc, a);
+    const std::string path = a.substr(0, a.find('='));
+    if (path.rfind("input.", 0) == 0) input_fields_set.insert(path.substr(6));
+  }
+  if (!input_fields_set.count("kind") || !input_before.is_object() || !doc["input"].is_object()) return;
+  if (input_before.contains("kind") && input_before["kind"] == doc["input"]["kind"]) return;
+  for (const auto& [field, value] : input_before.items()) {
+    if (!input_fields_set.count(field)) doc["input"].erase(field);
+  }
+}
+
+std::vector<std::filesystem::path> scenario_files(const std::string& name_or_path, const Scenario& s,
+                                                  const std::filesystem::path& base_dir) {
+  std::vector<std::filesystem::path> files;
+  if (builtin_scenario_text(name_or_path).empty()) files.emplace_back(name_or_path);
+  if (s.input_kind == InputKind::Profile) {
+    std::filesystem::path p(s.profile_file);
+    files.push_back(p.is_relative() && !base_dir.empty() ? base_dir / p : p);
+  }
+  return files;
+}
+
 namespace {
 const char* name_of(Geometry g) { return g == Geometry::Triangle ? "triangle" : "square"; }
 const char* name_of(NoiseInjectionModel m) {

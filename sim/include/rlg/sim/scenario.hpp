@@ -115,8 +115,19 @@ Scenario load_scenario(const std::string& name_or_path);
 /// to a scenario document before it is parsed.
 void apply_override(nlohmann::json& doc, const std::string& assignment);
 
+/// Apply every --set in order (apply_override). One that changes input.kind
+/// drops the document's own fields of the input it replaces (an Earth
+/// input's latitude_deg and axis when it becomes constant), unless a --set
+/// gave them: `--set input.kind=constant --set input.rate_deg_per_h=300`.
+void apply_overrides(nlohmann::json& doc, const std::vector<std::string>& assignments);
+
 /// The scenario document for a name or path, before parsing (for overrides).
 nlohmann::json scenario_document(const std::string& name_or_path, std::filesystem::path* base_dir);
+
+/// The files a scenario was read from: its file (none for a built-in name)
+/// and its rate profile (input.file), for a program to tell its outputs from.
+std::vector<std::filesystem::path> scenario_files(const std::string& name_or_path, const Scenario& s,
+                                                  const std::filesystem::path& base_dir);
 
 /// Names of the built-in scenarios and their JSON text.
 std::vector<std::string> builtin_scenario_names();
