@@ -270,7 +270,25 @@ void complete_capture_info(CaptureInfo& info, const CaptureHints& hints, bool ra
   check_rate_bits(info.sample_rate_hz, info.bits, file);
 }
 
+std::vector<std::filesystem::path> capture_files(const CaptureInfo& info) {
+  if (info.is_stream()) return {};
+  std::vector<std::filesystem::path> files = {info.data_file};
+  std::filesystem::path beside = info.data_file;
+  beside.replace_extension(".json");
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(beside, ec)) files.push_back(beside);
+  return files;
+}
+
 CaptureInfo open_capture(const std::filesystem::path& file, const CaptureHints& hints) {
+  if (is_stream_path(file)) {
+    // Its first bytes would be gone once read, and a WAV's or .npy's header is
+    // read by position (std::filesystem::file_size says "Operation not supported").
+    throw CaptureError(fmt::format("{}: a stream (pipe, FIFO or device), not a capture file: --capture reads a sidecar, "
+                                   "a WAV or a .npy from a file; stream raw int16 samples with --raw {} (for a WAV, "
+                                   "without its header: sox FILE.wav -t raw -)", file.string(),
+                                   file == "-" ? "-" : file.string()));
+  }
   char magic[6] = {};
   {
     std::ifstream in(file, std::ios::binary);

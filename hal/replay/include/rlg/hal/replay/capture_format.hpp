@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -49,7 +50,8 @@ struct CaptureHints {
 };
 
 /// Read any capture --capture takes, by its first bytes: a WAV ("RIFF"), a
-/// .npy ("\x93NUMPY"), otherwise a JSON sidecar. Throws CaptureError.
+/// .npy ("\x93NUMPY"), otherwise a JSON sidecar. Throws CaptureError; a
+/// stream (is_stream_path: a pipe, stdin) is refused saying to use --raw.
 CaptureInfo open_capture(const std::filesystem::path& file, const CaptureHints& hints = {});
 
 /// A path that is read as a stream of unknown length: "-" (stdin), a FIFO,
@@ -82,6 +84,11 @@ CaptureInfo parse_capture_sidecar(std::string_view text, const std::filesystem::
 /// The data file holds exactly the declared sample pairs; else CaptureError
 /// with expected and actual sizes and whether it is truncated.
 void check_capture_size(const CaptureInfo& info, const std::filesystem::path& sidecar_path);
+
+/// The files a capture is read from: its data file and, beside it, a
+/// sidecar of the same name (.json) when there is one (for an rlg-sim
+/// capture that is the sidecar named; for a WAV or .npy the one read with it).
+std::vector<std::filesystem::path> capture_files(const CaptureInfo& info);
 
 /// Describe a raw capture by hand (no sidecar): the file must hold a whole
 /// number of sample pairs; fs and bits must be in range. A stream
