@@ -29,6 +29,7 @@ struct Received {
   std::uint64_t time_us = 0;   ///< receive time (SO_TIMESTAMP, or the log's timestamp), microseconds since the epoch
   bool error_frame = false;    ///< a SocketCAN error frame (frame.id keeps CAN_ERR_FLAG and the error class)
   std::string iface;           ///< the interface it came from
+  std::uint64_t line = 0;      ///< a log's line number (0 for a live bus)
 };
 
 enum class RxStatus : std::uint8_t {
@@ -71,6 +72,7 @@ class LogBus final : public Bus {
     out.time_us = e.time_us;
     out.error_frame = e.error_frame;
     out.iface = std::move(e.iface);
+    out.line = reader_.line();
     return RxStatus::Frame;
   }
   std::string name() const override { return name_; }

@@ -1,5 +1,7 @@
 #include "decoder.hpp"
 
+#include <algorithm>
+
 #include "records.hpp"
 
 #include <fmt/format.h>
@@ -10,14 +12,33 @@ namespace rlg::canlog {
 
 namespace can = fw::can;
 
-void Decoder::on_frame(const can::Frame& f, std::uint64_t time_us, bool error_frame) {
+namespace {
+
+bool same_record(const fw::OutputRecord& a, const fw::OutputRecord& b) {
+  return a.sequence == b.sequence && a.end_sample == b.end_sample && a.x_q24 == b.x_q24 && a.y_q16 == b.y_q16 &&
+         a.z_q16 == b.z_q16 && a.g_q24 == b.g_q24 && a.status == b.status && a.crossings == b.crossings;
+}
+
+/// A classic record frame the assembler takes (a standard data frame on the
+/// record ids, 8 bytes, good CRC).
+bool classic_record_frame(const can::Frame& f) {
+  return f.id >= can::kIdG && f.id <= can::kIdRecordTime && (f.flags & (can::kFlagEff | can::kFlagRtr | can::kFlagFd)) == 0 &&
+         f.len == 8 && can::crc_ok(f);
+}
+
+}  // namespace
+
+void Decoder::on_frame(const can::Frame& f, std::uint64_t time_us, bool error_frame, std::uint64_t line) {
   if (s_.frames == 0) s_.first_time_us = time_us;
   ++s_.frames;
   s_.last_time_us = time_us;
+  const std::uint64_t where = line != 0 ? line : s_.frames;
   if (error_frame) {
     ++s_.error_frames;
     return;
   }
+  const bool classic = classic_record_frame(f);
+  if (classic) note_record_frame(f, where);
   fw::OutputRecord r{};
   const can::FeedResult res = can::feed(asm_, f, r);
   s_.crc_errors_records = asm_.crc_errors;
@@ -25,7 +46,17 @@ void Decoder::on_frame(const can::Frame& f, std::uint64_t time_us, bool error_fr
   switch (res) {
     case can::FeedResult::Complete:
       ++s_.record_frames;
-      on_record(r, time_us);
+      if (classic) {
+        slots_counter_.reset();  // the assembler starts afresh after a record
+        if (assembling_conflict_) {
+          Conflict c = *assembling_conflict_;
+          assembling_conflict_.reset();
+          c.sequence = r.sequence;
+          add_conflict(c);
+          return;
+        }
+      }
+      on_record(r, time_us, where);
       return;
     case can::FeedResult::Pending: ++s_.record_frames; return;
     case can::FeedResult::BadCrc: return;  // counted by the assembler
@@ -67,7 +98,31 @@ void Decoder::on_frame(const can::Frame& f, std::uint64_t time_us, bool error_fr
   }
 }
 
-void Decoder::on_record(const fw::OutputRecord& r, std::uint64_t time_us) {
+void Decoder::note_record_frame(const can::Frame& f, std::uint64_t where) {
+  const std::uint8_t counter = f.data[f.len - 2];
+  if (!slots_counter_ || *slots_counter_ != counter) {
+    // Another record begins, as the assembler sees it; one left unfinished
+    // with a conflict in it is counted incomplete there, and reported here.
+    if (assembling_conflict_) add_conflict(*assembling_conflict_);
+    assembling_conflict_.reset();
+    slots_ = {};
+    slots_counter_ = counter;
+  }
+  Slot& slot = slots_[f.id - can::kIdG];
+  std::array<std::uint8_t, 8> data{};
+  std::copy(f.data, f.data + 8, data.begin());
+  if (slot.have && slot.data != data && !assembling_conflict_) {
+    assembling_conflict_ = Conflict{std::nullopt, f.id, slot.where, where, false};
+  }
+  if (!slot.have) slot = Slot{true, data, where};
+}
+
+void Decoder::add_conflict(const Conflict& c) {
+  ++s_.conflicts;
+  if (s_.conflict_list.size() < kMaxListed) s_.conflict_list.push_back(c);
+}
+
+void Decoder::on_record(const fw::OutputRecord& r, std::uint64_t time_us, std::uint64_t where) {
   ++s_.records;
   s_.status_bits_seen |= r.status;
   if (!s_.first_sequence) s_.first_sequence = r.sequence;
@@ -80,7 +135,20 @@ void Decoder::on_record(const fw::OutputRecord& r, std::uint64_t time_us) {
       restart_pending_ = true;
       highest_.reset();
     } else if (held_.count(seq) != 0 || (released_ && seq == *released_)) {
-      ++s_.duplicates;
+      const auto held = held_.find(seq);
+      const Held& first = held != held_.end() ? held->second : *released_record_;
+      if (same_record(first.record, r)) {
+        ++s_.duplicates;
+        --s_.records;
+        return;
+      }
+      // Two different records under one sequence number: neither is trusted
+      // (the first stays only if it was handed on already).
+      add_conflict({seq, 0, first.where, where, held == held_.end()});
+      if (held != held_.end()) {
+        held_.erase(held);
+        --s_.records;
+      }
       --s_.records;
       return;
     } else if (released_ && seq < *released_ && !restart_pending_) {
@@ -94,7 +162,7 @@ void Decoder::on_record(const fw::OutputRecord& r, std::uint64_t time_us) {
     }
   }
   if (!highest_ || seq > *highest_) highest_ = seq;
-  held_.emplace(seq, Held{r, time_us});
+  held_.emplace(seq, Held{r, time_us, where});
   while (held_.size() > kReorderWindow) {
     const auto first = held_.begin();
     const Held h = first->second;
@@ -118,6 +186,7 @@ void Decoder::release(const Held& h) {
   }
   restart_pending_ = false;
   released_ = r.sequence;
+  released_record_ = h;
   s_.last_sequence = r.sequence;
   if (on_record_) on_record_(r);
 }
@@ -153,6 +222,8 @@ void Decoder::finish() {
   if (asm_.started && asm_.have != 0) ++asm_.incomplete;
   asm_.have = 0;
   asm_.started = false;
+  if (assembling_conflict_) add_conflict(*assembling_conflict_);
+  assembling_conflict_.reset();
   release_all();
   s_.crc_errors_records = asm_.crc_errors;
   s_.incomplete = asm_.incomplete;
@@ -236,6 +307,19 @@ std::string summary_text(const Summary& s) {
     if (s.duplicates > 0) oo += fmt::format("; {} duplicates left out", s.duplicates);
     line(oo);
   }
+  if (s.conflicts > 0) {
+    std::string c = fmt::format("  ERRORS: {} conflicting duplicates (one record arrived twice with different data; "
+                                "left out of the records)", s.conflicts);
+    for (std::size_t i = 0; i < s.conflict_list.size() && i < 20; ++i) {
+      const Conflict& k = s.conflict_list[i];
+      c += fmt::format("\n    {}{}: {}s {} and {}{}", k.sequence ? fmt::format("record {}", *k.sequence) : "a record",
+                       k.frame_id != 0 ? fmt::format(", frame 0x{:03X}", k.frame_id) : std::string(), s.position,
+                       k.first, k.second,
+                       k.kept_first ? " (the first copy had been written already: it stays in the records)" : "");
+    }
+    if (s.conflicts > 20) c += fmt::format("\n    ... ({} more in --summary)", s.conflicts - 20);
+    line(c);
+  }
   if (s.restarts > 0) {
     std::string rs = fmt::format("  sequence restarts (node reset): {}", s.restarts);
     for (std::size_t i = 0; i < s.restart_list.size() && i < 10; ++i) {
@@ -298,6 +382,13 @@ nlohmann::json summary_json(const Summary& s, double fs) {
   for (const auto& o : s.out_of_order_list) {
     out_of_order.push_back({{"sequence", o.sequence}, {"after", o.after}, {"time_s", seconds(o.time_us)}});
   }
+  json conflicts = json::array();
+  for (const auto& k : s.conflict_list) {
+    conflicts.push_back({{"sequence", k.sequence ? json(*k.sequence) : json(nullptr)},
+                         {"frame_id", k.frame_id != 0 ? json(fmt::format("0x{:03X}", k.frame_id)) : json(nullptr)},
+                         {s.position + std::string("s"), {k.first, k.second}},
+                         {"first_copy_in_records", k.kept_first}});
+  }
   json malformed = json::array();
   for (const auto& m : s.malformed_list) malformed.push_back({{"line", m.line}, {"reason", m.reason}});
   json acks = json::array();
@@ -336,6 +427,8 @@ nlohmann::json summary_json(const Summary& s, double fs) {
       {"out_of_order", out_of_order},
       {"late_records_left_out", s.late_dropped},
       {"duplicate_records_left_out", s.duplicates},
+      {"conflicting_duplicates", s.conflicts},
+      {"conflicts", conflicts},
       {"malformed_lines", s.malformed_lines},
       {"malformed", malformed},
       {"malformed_listed_complete", s.malformed_list.size() == s.malformed_lines},

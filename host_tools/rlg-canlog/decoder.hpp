@@ -4,6 +4,7 @@
 // went wrong and what the node said (status, ACKs, parameters).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -44,6 +45,17 @@ struct MalformedLine {
   std::string reason;
 };
 
+/// Two copies of one record that differ (two nodes sending on the gyro's
+/// identifiers, a corrupted frame with a good CRC): nothing tells which is
+/// right, so the record is left out of the CSV (kept_first: the first copy
+/// had been written already, 16 records before).
+struct Conflict {
+  std::optional<std::uint32_t> sequence;  ///< unknown when the record never completed
+  std::uint32_t frame_id = 0;             ///< the classic frame sent twice; 0 for two whole records
+  std::uint64_t first = 0, second = 0;    ///< where each copy arrived: log line (or frame number, live)
+  bool kept_first = false;
+};
+
 struct AckSeen {
   std::uint64_t time_us = 0;
   fw::can::Ack ack{};
@@ -62,7 +74,10 @@ struct Summary {
   std::uint64_t out_of_order = 0;       ///< records that came late and were put back in sequence order
   std::vector<OutOfOrder> out_of_order_list;
   std::uint64_t late_dropped = 0;       ///< came later than the reorder window: left out of the records (and their gap stays)
-  std::uint64_t duplicates = 0;         ///< a sequence number already seen in the window: left out
+  std::uint64_t duplicates = 0;         ///< a record that came again, the same in every field: left out
+  std::uint64_t conflicts = 0;          ///< a record that came again with other data (an error): left out
+  std::vector<Conflict> conflict_list;  ///< the first kMaxListed
+  const char* position = "line";        ///< what Conflict::first, second count: "line" (a log) or "frame" (live)
   std::uint64_t malformed_lines = 0;    ///< log lines that are not candump lines (skipped)
   std::vector<MalformedLine> malformed_list;
   std::uint64_t crc_errors_records = 0;  ///< record frames with a bad CRC-8 (the assembler's count)
@@ -102,11 +117,16 @@ inline constexpr std::size_t kReorderWindow = 16;
 class Decoder {
  public:
   using RecordSink = std::function<void(const fw::OutputRecord&)>;
-  explicit Decoder(RecordSink on_record) : on_record_(std::move(on_record)) {}
+  /// `from_log`: frames come with their log line numbers (else they are
+  /// numbered as they arrive), which the summary names.
+  explicit Decoder(RecordSink on_record, bool from_log = true) : on_record_(std::move(on_record)) {
+    s_.position = from_log ? "line" : "frame";
+  }
 
-  /// One received frame with its receive time. Error frames (SocketCAN's
-  /// CAN_ERR_FLAG) are only counted.
-  void on_frame(const fw::can::Frame& f, std::uint64_t time_us, bool error_frame = false);
+  /// One received frame with its receive time and, from a log, its line (0:
+  /// number it as the frames come). Error frames (SocketCAN's CAN_ERR_FLAG)
+  /// are only counted.
+  void on_frame(const fw::can::Frame& f, std::uint64_t time_us, bool error_frame = false, std::uint64_t line = 0);
   /// A log line that was not a candump line (skipped): counted, the first kMaxListed listed.
   void on_malformed_line(std::uint64_t line, std::string reason);
   /// The end of the input: a record still being assembled counts as
@@ -119,8 +139,20 @@ class Decoder {
   struct Held {
     fw::OutputRecord record;
     std::uint64_t time_us;
+    std::uint64_t where;  ///< the line (or frame number) that completed it
   };
-  void on_record(const fw::OutputRecord& r, std::uint64_t time_us);
+  /// The classic frames of the record being assembled: what each slot got, and where.
+  struct Slot {
+    bool have = false;
+    std::array<std::uint8_t, 8> data{};
+    std::uint64_t where = 0;
+  };
+  /// A classic record frame, before the assembler takes it: one whose slot
+  /// of the record being assembled already holds other data makes that
+  /// record a conflict (left out when it completes).
+  void note_record_frame(const fw::can::Frame& f, std::uint64_t where);
+  void on_record(const fw::OutputRecord& r, std::uint64_t time_us, std::uint64_t where);
+  void add_conflict(const Conflict& c);
   void release(const Held& h);
   void release_all();
   void on_status(const fw::can::NodeStatus& st);
@@ -131,6 +163,10 @@ class Decoder {
   std::map<std::uint32_t, Held> held_;            ///< complete records waiting for their turn, by sequence
   std::optional<std::uint32_t> highest_;          ///< the highest sequence arrived since the last restart
   std::optional<std::uint32_t> released_;         ///< the last sequence handed on
+  std::optional<Held> released_record_;           ///< and its record, to tell a repeat of it from a conflict
+  std::array<Slot, fw::can::kRecordFramesClassic> slots_{};
+  std::optional<std::uint8_t> slots_counter_;     ///< the record counter the slots belong to
+  std::optional<Conflict> assembling_conflict_;   ///< the record being assembled had a frame twice, differently
   bool restart_pending_ = false;                  ///< the next release follows a restart
   bool finished_ = false;
 };
