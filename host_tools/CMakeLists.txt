@@ -1,17 +1,21 @@
 # Programs a person runs.
 
-# Outputs that appear whole or not at all (also the simulator's capture writer).
-add_library(rlg_output_file STATIC common/output_file.cpp)
+# Outputs that appear whole or not at all (also the simulator's capture
+# writer), and the standard streams and messages of every program.
+add_library(rlg_output_file STATIC common/output_file.cpp common/standard_streams.cpp)
 target_include_directories(rlg_output_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
-target_link_libraries(rlg_output_file PRIVATE fmt::fmt)
+target_link_libraries(rlg_output_file PUBLIC fmt::fmt)
 rlg_project_options(rlg_output_file)
 
 # Host-side analysis shared by the programs (records files, calibration).
+# Also what every program shares at start-up and on the way out: the command
+# line's refusals, SIGINT / SIGTERM, the files of a run told apart.
 add_library(rlg_host STATIC common/records.cpp common/calibration.cpp common/allan.cpp common/allan_report.cpp
-            common/nnls.cpp common/pipeline_setup.cpp common/progress.cpp common/interrupt.cpp)
+            common/nnls.cpp common/pipeline_setup.cpp common/progress.cpp common/interrupt.cpp
+            common/command_line.cpp common/run_files.cpp)
 target_include_directories(rlg_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
-target_link_libraries(rlg_host PUBLIC Eigen3::Eigen rlg::firmware rlg_hal rlg_output_file
-                      PRIVATE fmt::fmt nlohmann_json::nlohmann_json rlg_json_fields)
+target_link_libraries(rlg_host PUBLIC Eigen3::Eigen rlg::firmware rlg_hal rlg_output_file CLI11::CLI11 fmt::fmt
+                      PRIVATE nlohmann_json::nlohmann_json rlg_json_fields)
 rlg_project_options(rlg_host)
 
 # The Linux board daemon (returns by itself without libgpiod).

@@ -1,17 +1,82 @@
 #include "output_file.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstring>
+#include <ctime>
+#include <mutex>
+#include <set>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
 
+#include "standard_streams.hpp"
+
 namespace rlg::host {
+
+namespace {
+
+/// The output a temporary file was to become: NAME of ".NAME.tmp-XXXXXX"
+/// (mkstemp's 6 characters, Python's tempfile's 8), or "" for another file.
+std::string output_of_temporary(const std::string& file) {
+  const auto at = file.rfind(".tmp-");
+  if (file.empty() || file[0] != '.' || at == std::string::npos || at < 2) return "";
+  const std::string tail = file.substr(at + 5);
+  if (tail.size() < 6 || tail.size() > 8) return "";
+  for (const char c : tail) {
+    if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '_') return "";
+  }
+  return file.substr(1, at - 1);
+}
+
+/// Name the leftovers of `dir` on stderr, the first time this process writes there.
+void report_leftovers_once(const std::filesystem::path& dir) {
+  struct stat sb {};
+  if (::stat(dir.c_str(), &sb) != 0) return;
+  static std::mutex mutex;
+  static std::set<std::pair<dev_t, ino_t>> reported;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (!reported.insert({sb.st_dev, sb.st_ino}).second) return;
+  }
+  for (const std::string& line : leftover_temporary_files(dir)) {
+    message(stderr, "{}: warning: {}\n", program_invocation_short_name, line);
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> leftover_temporary_files(const std::filesystem::path& dir) {
+  std::vector<std::string> found;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string output = output_of_temporary(entry.path().filename().string());
+    if (output.empty()) continue;
+    const int fd = ::open(entry.path().c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) continue;
+    struct stat sb {};
+    // A writer that is alive holds its temporary file locked.
+    const bool abandoned = ::fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode) && ::flock(fd, LOCK_SH | LOCK_NB) == 0;
+    ::close(fd);
+    if (!abandoned) continue;
+    std::tm tm {};
+    char when[32] = "?";
+    if (::localtime_r(&sb.st_mtime, &tm) != nullptr) std::strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S", &tm);
+    found.push_back(fmt::format("{}: {} bytes, last written {}, the unfinished {} of a run that was killed (not an "
+                                "output: rename it to keep what it holds, or delete it)",
+                                entry.path().string(), sb.st_size, when, output));
+  }
+  std::sort(found.begin(), found.end());
+  return found;
+}
 
 OutputFile::OutputFile(std::filesystem::path target, Placement placement) : target_(std::move(target)) {
   if (target_.empty()) throw OutputError("an output file needs a name");
@@ -25,17 +90,21 @@ OutputFile::OutputFile(std::filesystem::path target, Placement placement) : targ
     return;
   }
   const std::filesystem::path dir = target_.has_parent_path() ? target_.parent_path() : std::filesystem::path(".");
+  report_leftovers_once(dir);
   // (fmt, not operator+: GCC 12 warns falsely about the string concatenation.)
   const std::string pattern = (dir / fmt::format(".{}.tmp-XXXXXX", target_.filename().string())).string();
   std::vector<char> name(pattern.begin(), pattern.end());
   name.push_back('\0');
-  const int fd = ::mkstemp(name.data());
+  const int fd = ::mkostemp(name.data(), O_CLOEXEC);  // not inherited by a child (rlg-paper's plot script)
   if (fd < 0) {
     const int e = errno;
     throw OutputError(fmt::format("{}: cannot create a temporary file in {}: {}", target_.string(), dir.string(),
                                   std::strerror(e)));
   }
   temp_ = name.data();
+  // Held until the file is renamed or removed (closing it drops the lock):
+  // what tells a later run that this one is alive.
+  (void)::flock(fd, LOCK_EX);
   // mkstemp makes it 0600; an output gets the usual mode (0666 less the umask).
   const mode_t mask = ::umask(0);
   ::umask(mask);

@@ -13,6 +13,13 @@
 // daemon's records log) asks for Placement::InPlace: the target itself is
 // written, every write checked, flushed when asked.
 //
+// The temporary file is locked (flock) while its writer lives. One that a
+// killed run left behind (SIGKILL, a power cut) holds no lock: the first
+// OutputFile made in that folder by a later run names each such file on
+// stderr (its size, when it was last written, the output it was to become),
+// and leaves it alone: it holds what the killed run wrote, never an output.
+// host_tools/python/output_file.py writes and finds them the same way.
+//
 // Every failure throws OutputError with the file's name and the system's
 // reason (errno text).
 #pragma once
@@ -24,6 +31,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace rlg::host {
 
@@ -75,6 +83,11 @@ class OutputFile {
   std::uint64_t bytes_ = 0;
   bool committed_ = false;
 };
+
+/// The temporary files of killed runs in `dir` (".NAME.tmp-XXXXXX" that no
+/// writer holds locked), as "DIR/.NAME.tmp-XXXXXX: N bytes, last written
+/// YYYY-MM-DD HH:MM:SS, the unfinished NAME of a run that was killed".
+std::vector<std::string> leftover_temporary_files(const std::filesystem::path& dir);
 
 /// The bytes a user may still write on the file system that holds `dir`
 /// (statvfs: f_bavail x f_frsize); `dir` need not exist yet (its nearest

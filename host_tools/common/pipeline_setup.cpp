@@ -109,10 +109,23 @@ fw::PipelineConfig pipeline_config(const FirmwareSettings& s) {
     case fw::Status::WindowOutOfRange: {
       const double w = s.window_half_width != 0 ? s.window_half_width
                                                 : std::floor(s.sample_rate_hz / (8 * s.dither_frequency_hz) - 8e-6 * s.sample_rate_hz);
-      throw SettingsError("window_half_width", fmt::format("window half width: {} samples{} is outside [16, 1528], has fewer than 16 "
-                                      "points per side, or is longer than a quarter of the dither half cycle ({:.0f} samples)", w,
-                                      s.window_half_width != 0 ? "" : " (+-45 deg of dither phase less 8 us at this sample rate)",
-                                      s.sample_rate_hz / (2 * s.dither_frequency_hz)));
+      // The widths this sample rate and dither frequency take, as the firmware decides.
+      int lo = 0, hi = 0;
+      for (int width = 16; width <= 1528; ++width) {
+        fw::PipelineConfig probe = c;
+        probe.window_half_width = static_cast<std::uint16_t>(width);
+        fw::DerivedConfig pd{};
+        if (fw::validate(probe, pd) == fw::Status::WindowOutOfRange) continue;
+        if (lo == 0) lo = width;
+        hi = width;
+      }
+      throw SettingsError("window_half_width", fmt::format("window half width: {} samples{} does not fit: it needs 16 fit "
+                                      "points a side and at most a quarter of the dither half cycle ({:.0f} samples); {}",
+                                      w, s.window_half_width != 0 ? "" : " (+-45 deg of dither phase less 8 us at this sample rate)",
+                                      s.sample_rate_hz / (2 * s.dither_frequency_hz),
+                                      lo == 0 ? std::string("no width fits at this sample rate and dither frequency")
+                                              : fmt::format("{} to {} samples at {} Hz and {} Hz", lo, hi,
+                                                            s.sample_rate_hz, s.dither_frequency_hz)));
     }
     case fw::Status::BoxcarOutOfRange:
       throw SettingsError("boxcar", fmt::format("boxcar: {} turnarounds are longer than an output period", s.boxcar));

@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 
+#include "standard_streams.hpp"
+
 namespace rlg::host {
 
 namespace {
@@ -16,7 +18,7 @@ double log_interval_s() {
     char* end = nullptr;
     const double v = std::strtod(e, &end);
     if (end != e && *end == '\0' && std::isfinite(v) && v >= 0.01 && v <= 3600) return v;
-    fmt::print(stderr, "RLG_PROGRESS_INTERVAL_S=\"{}\" is not a number of seconds in [0.01, 3600]: using 5 s\n", e);
+    message(stderr, "RLG_PROGRESS_INTERVAL_S=\"{}\" is not a number of seconds in [0.01, 3600]: using 5 s\n", e);
   }
   return 5.0;
 }
@@ -52,19 +54,15 @@ bool Progress::due(bool last) {
 void Progress::print(std::string_view text) {
   if (!enabled_) return;
   if (tty_) {
-    fmt::print(out_, "\r{}: {} ", program_, text);
+    message(out_, "\r{}: {} ", program_, text);
   } else {
-    fmt::print(out_, "{}: {} [{:.1f} s wall]\n", program_, text, elapsed_s());
+    message(out_, "{}: {} [{:.1f} s wall]\n", program_, text, elapsed_s());
   }
-  std::fflush(out_);
   printed_ = true;
 }
 
 void Progress::finish() {
-  if (enabled_ && tty_ && printed_) {
-    fmt::print(out_, "\n");
-    std::fflush(out_);
-  }
+  if (enabled_ && tty_ && printed_) write_message(out_, "\n");
   printed_ = false;
 }
 

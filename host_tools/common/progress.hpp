@@ -4,7 +4,8 @@
 // plain line every few seconds, each ending with a newline and the wall
 // time, so a 1-hour run leaves a readable log rather than one line of
 // carriage returns. RLG_PROGRESS_INTERVAL_S sets the log interval (default
-// 5 s); the terminal's stays 0.5 s.
+// 5 s); the terminal's stays 0.5 s. A line that cannot be written is dropped
+// (standard_streams.hpp).
 #pragma once
 
 #include <chrono>

@@ -9,10 +9,15 @@
 #include <nlohmann/json.hpp>
 
 #include "calibration.hpp"
+#include "command_line.hpp"
+#include "interrupt.hpp"
 #include "output_file.hpp"
 #include "records.hpp"
+#include "run_files.hpp"
+#include "standard_streams.hpp"
 
 int main(int argc, char** argv) {
+  rlg::host::guard_standard_streams();
   CLI::App app{"Calibrate the lock-in compensation: covariance regression of X on Y and Z (paper eqs. 7-8), giving a, b, "
                "the lock-in and the offset angle; writes a calibration file for the firmware."};
   std::string records_file, out = "calibration.json", sidecar;
@@ -20,24 +25,30 @@ int main(int argc, char** argv) {
   bool refuse_flagged = false;
   app.add_option("records", records_file, "records CSV from rlg-run (or rlg-canlog)")->required();
   app.add_option("-o,--out", out, "calibration file to write")->capture_default_str();
-  app.add_option("--fs", fs, "ADC sample rate, Hz (default: from the records' header)")->check(CLI::Range(1e3, 1e8));
+  app.add_option("--fs", fs, "ADC sample rate, Hz (default: from the records' header)")->check(rlg::host::within(1e3, 1e8));
   app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor, arcsec per count (1/4 fringe), for the lock-in in deg/h")
-      ->check(CLI::Range(1e-9, 1e9));
+      ->check(rlg::host::within(1e-9, 1e9));
   app.add_option("--capture", sidecar, "capture sidecar: takes the scale factor from it");
-  app.add_option("--min-span", min_span, "shortest calibration accepted, s")->capture_default_str()->check(CLI::Range(0.0, 1e9));
+  app.add_option("--min-span", min_span, "shortest calibration accepted, s")->capture_default_str()->check(rlg::host::within(0, 1e9));
   app.add_flag("--refuse-flagged", refuse_flagged, "refuse records with status flags instead of leaving them out");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto rc = rlg::host::parse_command_line(app, argc, argv)) return *rc;
+  // SIGINT / SIGTERM: the calibration is written whole if its write has begun,
+  // else not at all; exit 130 either way.
+  rlg::host::install_interrupt_handlers();
   try {
+    std::vector<rlg::host::RunFile> inputs = {{"the records", records_file}};
+    if (!sidecar.empty()) inputs.push_back({"--capture", sidecar});
+    rlg::host::check_run_files(inputs, {{"--out", out}});
     const rlg::host::RecordsFile rf = rlg::host::read_records(records_file, rlg::host::Gaps::Allow);
     if (rf.gaps > 0 || rf.restarts > 0) {
       // The regression needs no unbroken series: records lost on a CAN bus
       // (rlg-canlog) or a reset of the gyro only shorten the calibration.
-      fmt::print("rlg-calib: {} records missing in {} gaps, {} restarts of the sequence: calibrating on the {} present\n",
+      rlg::host::message(stdout, "rlg-calib: {} records missing in {} gaps, {} restarts of the sequence: calibrating on the {} present\n",
                  rf.missing_records, rf.gaps, rf.restarts, rf.records.size());
     }
     rlg::host::CalibrationOptions opt;
     if (fs > 0 && rf.sample_rate_hz && std::fabs(*rf.sample_rate_hz - fs) > 1e-9 * fs) {
-      fmt::print(stderr, "rlg-calib: --fs {} Hz, but {} says its records were made at {} Hz (a and b are per sample: "
+      rlg::host::message(stderr, "rlg-calib: --fs {} Hz, but {} says its records were made at {} Hz (a and b are per sample: "
                  "give the rate of the records, or leave --fs out)\n", fs, records_file, *rf.sample_rate_hz);
       return 2;
     }
@@ -60,26 +71,28 @@ int main(int argc, char** argv) {
         {"records_used", c.records_used}, {"records_excluded", c.records_excluded},
         {"span_s", c.span_s}, {"sample_rate_hz", opt.sample_rate_hz}, {"records_file", records_file}};
     if (c.lockin_deg_per_h) j["lockin_deg_per_h"] = *c.lockin_deg_per_h;
+    if (rlg::host::interrupted()) return rlg::host::interrupted_exit("rlg-calib", out, false);
     rlg::host::OutputFile file(out);  // whole or not at all; every write checked
     file.write(j.dump(2) + "\n");
     file.commit();
-    fmt::print("rlg-calib: {} records over {:.0f} s ({} flagged left out)\n", c.records_used, c.span_s, c.records_excluded);
-    fmt::print("  a = {:.6e} +- {:.1e}, b = {:.6e} +- {:.1e} counts per sample unit\n", c.a, c.a_se, c.b, c.b_se);
-    fmt::print("  lock-in {} ({:.3f} rad/s of beat), offset angle {:.3f} deg; a Y + b Z explains {:.2f} % of var(X)\n",
+    rlg::host::message(stdout, "rlg-calib: {} records over {:.0f} s ({} flagged left out)\n", c.records_used, c.span_s, c.records_excluded);
+    rlg::host::message(stdout, "  a = {:.6e} +- {:.1e}, b = {:.6e} +- {:.1e} counts per sample unit\n", c.a, c.a_se, c.b, c.b_se);
+    rlg::host::message(stdout, "  lock-in {} ({:.3f} rad/s of beat), offset angle {:.3f} deg; a Y + b Z explains {:.2f} % of var(X)\n",
                c.lockin_deg_per_h ? fmt::format("{:.3f} deg/h", *c.lockin_deg_per_h) : std::string("(give --arcsec-per-count for deg/h)"),
                c.lockin_beat_rad_per_s, c.offset_angle_deg, 100.0 * c.explained_fraction);
-    fmt::print("  wrote {}\n", out);
+    rlg::host::message(stdout, "  wrote {}\n", out);
+    if (rlg::host::interrupted()) return rlg::host::interrupted_exit("rlg-calib", out, true);
+  } catch (const rlg::host::UsageError& e) {
+    rlg::host::message(stderr, "rlg-calib: {}\n", e.what());
+    return rlg::host::kUsageExit;
   } catch (const rlg::host::RecordsError& e) {
-    fmt::print(stderr, "rlg-calib: bad records: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-calib: bad records: {}\n", e.what());
     return 2;
   } catch (const rlg::host::CalibrationError& e) {
-    fmt::print(stderr, "rlg-calib: cannot calibrate: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-calib: cannot calibrate: {}\n", e.what());
     return 2;
-  } catch (const rlg::host::OutputError& e) {
-    fmt::print(stderr, "rlg-calib: {}\n", e.what());
-    return 1;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "rlg-calib: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-calib: {}\n", e.what());
     return 1;
   }
   return 0;

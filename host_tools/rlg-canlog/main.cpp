@@ -10,7 +10,6 @@
 // acknowledged in time; 130 stopped by SIGINT / SIGTERM (the records up to
 // then, the candump copy and the summary are written whole). Malformed log
 // lines are counted, listed with their line numbers and skipped.
-#include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
@@ -25,12 +24,15 @@
 #include "calibration.hpp"
 #include "bus.hpp"
 #include "candump.hpp"
+#include "command_line.hpp"
 #include "commands.hpp"
 #include "decoder.hpp"
 #include "fw_record.hpp"
 #include "interrupt.hpp"
 #include "output_file.hpp"
 #include "records.hpp"
+#include "run_files.hpp"
+#include "standard_streams.hpp"
 
 namespace {
 
@@ -91,6 +93,7 @@ bool parse_window(const std::string& s, std::uint16_t& records, std::uint8_t& wi
 }  // namespace
 
 int main(int argc, char** argv) {
+  const rlg::host::StandardStreams streams = rlg::host::guard_standard_streams();
   CLI::App app{
       "Log the gyro's CAN bus: read a SocketCAN interface or a candump -L log, reassemble the output records and "
       "write them as the same CSV as rlg-run; report sequence gaps, CRC errors and the node status; send the "
@@ -112,7 +115,7 @@ int main(int argc, char** argv) {
                    ->capture_default_str();
   auto* o_dur = app.add_option("-d,--duration", duration, "interface: stop logging after this many seconds (default: "
                                                           "until SIGINT / SIGTERM)")
-                   ->check(CLI::Range(0.0, 1e9));
+                   ->check(rlg::host::within(0, 1e9));
   auto* o_count = app.add_option("-n,--count", count, "stop after this many records");
   app.add_option("--ack-timeout", ack_timeout, "seconds to wait for each command's ACK")->capture_default_str();
   app.add_flag("--reset", reset, "RESET: restart the gyro's pipeline from its boot configuration");
@@ -127,20 +130,20 @@ int main(int argc, char** argv) {
                       ->expected(0, 1);
   app.add_flag("--query-status", query, "QUERY_STATUS: print a, b in force and the node flags");
   app.add_flag("-q,--quiet", quiet, "no progress line");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto rc = rlg::host::parse_command_line(app, argc, argv)) return *rc;
 
   const bool any_command = reset || stop_cal || o_set->count() > 0 || o_comp->count() > 0 || o_start->count() > 0 || query;
   const bool live = !iface.empty();
   if (!(fs > 0) || fs > 1e10) {
-    fmt::print(stderr, "rlg-canlog: --sample-rate must be a positive number of Hz (got {})\n", fs);
+    rlg::host::message(stderr, "rlg-canlog: --sample-rate must be a positive number of Hz (got {})\n", fs);
     return 2;
   }
   if (!(ack_timeout > 0) || ack_timeout > 600) {
-    fmt::print(stderr, "rlg-canlog: --ack-timeout must be in (0, 600] s\n");
+    rlg::host::message(stderr, "rlg-canlog: --ack-timeout must be in (0, 600] s\n");
     return 2;
   }
   if (!live && any_command) {
-    fmt::print(stderr, "rlg-canlog: commands need a live interface (-i): a log file cannot answer them\n");
+    rlg::host::message(stderr, "rlg-canlog: commands need a live interface (-i): a log file cannot answer them\n");
     return 2;
   }
   std::uint16_t sub_records = 0;
@@ -148,7 +151,7 @@ int main(int argc, char** argv) {
   if (o_start->count() > 0) {
     std::string why;
     if (!parse_window(start_cal, sub_records, sub_windows, why)) {
-      fmt::print(stderr, "rlg-canlog: --start-calibration: {}\n", why);
+      rlg::host::message(stderr, "rlg-canlog: --start-calibration: {}\n", why);
       return 2;
     }
   }
@@ -158,19 +161,34 @@ int main(int argc, char** argv) {
       // The gyro's sample rate is known here only when --sample-rate was given.
       const std::optional<double> gyro_fs = o_fs->count() > 0 ? std::optional<double>(fs) : std::nullopt;
       cal = rlg::host::read_calibration_file(set_cal, gyro_fs);
-      if (!cal->warning.empty()) fmt::print(stderr, "rlg-canlog: warning: {}\n", cal->warning);
+      if (!cal->warning.empty()) rlg::host::message(stderr, "rlg-canlog: warning: {}\n", cal->warning);
       if (!gyro_fs && cal->sample_rate_hz) {
-        fmt::print(stderr, "rlg-canlog: {} was made at {} Hz: make sure the gyro samples at that rate (give "
+        rlg::host::message(stderr, "rlg-canlog: {} was made at {} Hz: make sure the gyro samples at that rate (give "
                    "--sample-rate to have it checked)\n", set_cal, *cal->sample_rate_hz);
       }
     } catch (const rlg::host::CalibrationError& e) {
-      fmt::print(stderr, "rlg-canlog: bad calibration: {}\n", e.what());
+      rlg::host::message(stderr, "rlg-canlog: bad calibration: {}\n", e.what());
       return 2;
     }
   }
   // Log unless only commands were asked for.
   const bool logging = !live || !any_command || o_out->count() > 0 || o_dump->count() > 0 || o_sum->count() > 0 ||
                        o_dur->count() > 0 || o_count->count() > 0;
+  try {
+    if (!live && log_file == "/dev/stdin" && streams.stdin_closed) {
+      throw rlg::host::UsageError("--log /dev/stdin: stdin is closed (started with <&-): there is no log to read");
+    }
+    std::vector<rlg::host::RunFile> inputs, outputs;
+    if (!live) inputs.push_back({"--log", log_file});
+    if (o_set->count() > 0) inputs.push_back({"--set-calibration", set_cal});
+    if (logging) outputs.push_back({"--out", out});
+    if (!candump_out.empty()) outputs.push_back({"--candump-out", candump_out});
+    if (!summary_out.empty()) outputs.push_back({"--summary", summary_out});
+    rlg::host::check_run_files(inputs, outputs);
+  } catch (const rlg::host::UsageError& e) {
+    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+    return rlg::host::kUsageExit;
+  }
 
   Outputs outs;
   outs.fs = fs;
@@ -182,10 +200,10 @@ int main(int argc, char** argv) {
       port = std::make_unique<rlg::canlog::LogBus>(log_file);
     }
   } catch (const rlg::canlog::PortError& e) {
-    fmt::print(stderr, "rlg-canlog: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   } catch (const rlg::host::CandumpError& e) {
-    fmt::print(stderr, "rlg-canlog: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   }
   const std::string source = live ? fmt::format("interface {}", iface) : fmt::format("candump log {}", log_file);
@@ -201,15 +219,17 @@ int main(int argc, char** argv) {
     }
     if (!candump_out.empty()) outs.candump = std::make_unique<rlg::host::OutputFile>(candump_out);
   } catch (const rlg::host::OutputError& e) {
-    fmt::print(stderr, "rlg-canlog: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   }
-  rlg::canlog::Decoder decoder([&](const rlg::fw::OutputRecord& r) {
-    if (outs.csv) outs.csv->add(rlg::host::from_firmware(r, fs));
-  });
+  rlg::canlog::Decoder decoder(
+      [&](const rlg::fw::OutputRecord& r) {
+        if (outs.csv) outs.csv->add(rlg::host::from_firmware(r, fs));
+      },
+      !live);
   auto handle = [&](const Received& rx) {
     outs.frame(rx.frame, rx.time_us, rx.iface);
-    decoder.on_frame(rx.frame, rx.time_us, rx.error_frame);
+    decoder.on_frame(rx.frame, rx.time_us, rx.error_frame, rx.line);
   };
 
   // No SA_RESTART: poll() on the socket and read() on a log that is a FIFO
@@ -228,7 +248,7 @@ int main(int argc, char** argv) {
       auto run = [&](const char* name, auto&& fn) {
         fn();
         commands_json.push_back({{"command", name}, {"result", "accepted"}});
-        if (!quiet) fmt::print("rlg-canlog: {} accepted\n", name);
+        if (!quiet) rlg::host::message(stdout, "rlg-canlog: {} accepted\n", name);
       };
       try {
         if (reset) run("reset", [&] { client.reset(); });
@@ -242,16 +262,16 @@ int main(int argc, char** argv) {
           query_result = client.query_status();
           const auto& q = *query_result;
           commands_json.push_back({{"command", "query-status"}, {"result", "accepted"}});
-          fmt::print("rlg-canlog: a = {:.9e}, b = {:.9e} counts per sample unit in force (a_q40 = {}, b_q40 = {})\n",
+          rlg::host::message(stdout, "rlg-canlog: a = {:.9e}, b = {:.9e} counts per sample unit in force (a_q40 = {}, b_q40 = {})\n",
                      static_cast<double>(q.a_q40) / 1099511627776.0, static_cast<double>(q.b_q40) / 1099511627776.0,
                      q.a_q40, q.b_q40);
-          fmt::print("rlg-canlog: node flags: {}; transmit-queue drops {}, lost ADC blocks {}; last refusal: {}\n",
+          rlg::host::message(stdout, "rlg-canlog: node flags: {}; transmit-queue drops {}, lost ADC blocks {}; last refusal: {}\n",
                      rlg::canlog::node_flag_names(q.status.flags), q.status.can_drops, q.status.adc_lost_blocks,
                      q.status.last_refusal == 0 ? std::string("none")
                                                 : can::refusal_text(static_cast<can::Refusal>(q.status.last_refusal)));
         }
       } catch (const rlg::canlog::CommandError& e) {
-        fmt::print(stderr, "rlg-canlog: {}\n", e.what());
+        rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
         commands_json.push_back({{"command", "failed"}, {"result", e.what()}});
         rc = 3;
       }
@@ -283,42 +303,42 @@ int main(int argc, char** argv) {
         if (live && !quiet && now - last_progress > std::chrono::seconds(1)) {
           last_progress = now;
           const auto& s = decoder.summary();
-          fmt::print(stderr, "\rrlg-canlog: {} {:.0f} s: {} records, {} gaps, {} CRC errors, {} incomplete ", iface,
+          rlg::host::message(stderr, "\rrlg-canlog: {} {:.0f} s: {} records, {} gaps, {} CRC errors, {} incomplete ", iface,
                      std::chrono::duration<double>(now - t0).count(), s.records, s.gaps,
                      s.crc_errors_records + s.crc_errors_other, s.incomplete);
         }
       }
-      if (live && !quiet) fmt::print(stderr, "\n");
+      if (live && !quiet) rlg::host::message(stderr, "\n");
     }
   } catch (const rlg::host::CandumpError& e) {
-    fmt::print(stderr, "rlg-canlog: cannot read the candump log: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-canlog: cannot read the candump log: {}\n", e.what());
     return 1;
   } catch (const rlg::canlog::PortError& e) {
     // The interface failed under us: say so, and still report what came.
-    fmt::print(stderr, "rlg-canlog: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
     rc = 1;
   } catch (const rlg::host::OutputError& e) {
-    fmt::print(stderr, "rlg-canlog: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   }
   decoder.finish();
   try {
     outs.commit();
   } catch (const rlg::host::OutputError& e) {
-    fmt::print(stderr, "rlg-canlog: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   }
   const auto& s = decoder.summary();
   const bool stopped = rlg::host::interrupted();
   if (stopped && rc == 0) rc = rlg::host::kInterruptedExit;
   if (logging) {
-    fmt::print("rlg-canlog: {}: {} records{}{}\n", source, s.records,
-               outs.csv ? fmt::format(" written to {}", out) : std::string(),
-               stopped ? fmt::format(" (stopped by {}: every record complete by then)", rlg::host::interrupt_name())
-                       : std::string());
-    fmt::print("{}", rlg::canlog::summary_text(s));
+    rlg::host::message(stdout, "rlg-canlog: {}: {} records{}{}\n", source, s.records,
+                       outs.csv ? fmt::format(" written to {}", out) : std::string(),
+                       stopped ? fmt::format(" (stopped by {}: every record complete by then)", rlg::host::interrupt_text())
+                               : std::string());
+    rlg::host::write_message(stdout, rlg::canlog::summary_text(s));
     if (live) {
-      fmt::print("  socket: {} frames dropped by the kernel (reader too slow), interface down {} times\n",
+      rlg::host::message(stdout, "  socket: {} frames dropped by the kernel (reader too slow), interface down {} times\n",
                  port->receive_drops(), port->down_events());
     }
   }
@@ -345,7 +365,7 @@ int main(int argc, char** argv) {
       js.write(j.dump(2) + "\n");
       js.commit();
     } catch (const rlg::host::OutputError& e) {
-      fmt::print(stderr, "rlg-canlog: {}\n", e.what());
+      rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
       return 1;
     }
   }

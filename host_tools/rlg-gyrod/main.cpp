@@ -4,43 +4,23 @@
 // over it; logs to stderr with sd-daemon priority prefixes; stops cleanly
 // on SIGTERM / SIGINT. host_tools/rlg-gyrod/packaging/README.md describes the options, the
 // configuration fields and the exit codes.
-#include <signal.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <csignal>
 #include <filesystem>
-#include <iostream>
 
 #include <CLI/CLI.hpp>
 
+#include "command_line.hpp"
 #include "daemon_config.hpp"
 #include "daemon.hpp"
+#include "interrupt.hpp"
 #include "log.hpp"
-
-namespace {
-
-std::atomic<bool> g_stop{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
-
-extern "C" void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
-
-void install_signals() {
-  struct sigaction sa{};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns EINTR and the loop sees the flag
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGINT, &sa, nullptr);
-  struct sigaction ign{};
-  ign.sa_handler = SIG_IGN;
-  sigaction(SIGPIPE, &ign, nullptr);
-}
-
-}  // namespace
+#include "run_files.hpp"
+#include "standard_streams.hpp"
 
 int main(int argc, char** argv) {
   using namespace rlg::gyrod;
+  rlg::host::guard_standard_streams();
   CLI::App app{"rlg-gyrod: ring laser gyro lock-in compensation on a Linux board. Reads the ADC front end "
                "(hal/adc-wire-protocol.md) over spidev on its data-ready GPIO edge, runs the firmware pipeline and "
                "sends the records on SocketCAN (firmware/can-protocol.md); takes configuration commands from the bus."};
@@ -106,12 +86,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "always", "never"}))
       ->capture_default_str();
   app.add_flag("--debug", debug, "also log debug lines");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? kExitOk : kExitConfig;
-  }
+  static_assert(kExitConfig == rlg::host::kUsageExit);
+  if (const auto rc = rlg::host::parse_command_line(app, argc, argv)) return *rc;
   const bool prefixes = log_prefix == "always" || (log_prefix == "auto" && want_prefixes(STDERR_FILENO));
   Logger log(stderr, prefixes, debug);
 
@@ -139,6 +115,13 @@ int main(int argc, char** argv) {
     }
     cfg = parse_config(doc, base, origins);
     pcfg = pipeline_config(cfg);
+    std::vector<rlg::host::RunFile> inputs;
+    if (!config_file.empty()) inputs.push_back({"--config", config_file});
+    if (!cfg.calibration.empty()) inputs.push_back({"pipeline.calibration", cfg.calibration});
+    if (!cfg.records.empty()) rlg::host::check_run_files(inputs, {{"output.records", cfg.records}});
+  } catch (const rlg::host::UsageError& e) {
+    log.error("invalid configuration: {}", e.what());
+    return kExitConfig;
   } catch (const ConfigError& e) {
     log.error("invalid configuration: {}", e.what());
     return kExitConfig;
@@ -152,9 +135,8 @@ int main(int argc, char** argv) {
                                             cfg.can_bitrate, cfg.can_fd ? fmt::format(", data {} bit/s", cfg.can_data_bitrate) : "",
                                             cfg.output_rate_hz);
   if (check_config) {
-    std::cout << to_json(cfg).dump(2) << "\n";
-    std::cout << "bus load: " << load_text << "\n";
-    std::cout << "libgpiod: " RLG_GPIOD_VERSION " (v" << RLG_GPIOD_API << " API)\n";
+    rlg::host::message(stdout, "{}\nbus load: {}\nlibgpiod: {} (v{} API)\n", to_json(cfg).dump(2), load_text,
+                       RLG_GPIOD_VERSION, RLG_GPIOD_API);
     return kExitOk;
   }
   if (load > 0.5) {
@@ -164,7 +146,8 @@ int main(int argc, char** argv) {
     log.info("records take {}", load_text);
   }
 
-  install_signals();
+  // SIGTERM / SIGINT: stop cleanly (no SA_RESTART: a blocking wait returns EINTR and the loop sees the flag).
+  rlg::host::install_interrupt_handlers(rlg::host::SyscallsAfterSignal::Interrupt);
   try {
     std::string error;
     rlg::hal::lnx::SpidevConfig sc;
@@ -182,7 +165,7 @@ int main(int argc, char** argv) {
     rlg::hal::lnx::DataReady drdy(rlg::hal::lnx::make_gpiod_backend(), dc);
     const auto port = rlg::hal::lnx::make_socketcan_port();
     Devices dev{*spi, drdy, *port, rlg::hal::lnx::steady_clock(), nullptr, {}};
-    return run_daemon(cfg, pcfg, dev, log, g_stop);
+    return run_daemon(cfg, pcfg, dev, log, rlg::host::stop_requested());
   } catch (const std::exception& e) {
     log.error("{}", e.what());
     return kExitFailure;

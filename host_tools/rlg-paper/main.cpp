@@ -28,6 +28,7 @@
 #include "allan.hpp"
 #include "allan_report.hpp"
 #include "calibration.hpp"
+#include "command_line.hpp"
 #include "rlg/hal/replay/capture_format.hpp"
 #include "fw_record.hpp"
 #include "interrupt.hpp"
@@ -35,6 +36,8 @@
 #include "pipeline_setup.hpp"
 #include "progress.hpp"
 #include "records.hpp"
+#include "run_files.hpp"
+#include "standard_streams.hpp"
 #include "rlg/hal/replay/adc_source.hpp"
 #include "rlg/fw/pipeline.hpp"
 #include "rlg/hal/run_loop.hpp"
@@ -140,9 +143,20 @@ struct FloorTruth final : rlg::sim::TruthSink {
   }
 };
 
+/// The files rlg-paper writes into its folder.
+constexpr const char* kFigures[] = {"fig2_x_before.png", "fig3_y_z.png", "fig4_g_after.png", "fig5_allan.png"};
+
+/// Refuse an output folder whose files are the run's inputs.
+void check_files(const std::vector<rlg::host::RunFile>& inputs, const std::filesystem::path& dir) {
+  std::vector<rlg::host::RunFile> outputs = {{"--out", dir / "records.csv"}, {"--out", dir / "report.json"}};
+  for (const char* f : kFigures) outputs.push_back({"--out", dir / f});
+  rlg::host::check_run_files(inputs, outputs);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  rlg::host::guard_standard_streams();
   CLI::App app{"The paper's experiment end to end: simulate (or replay) -> firmware -> records -> calibration -> "
                "compensation -> Allan analysis, and the paper's table with our values beside it."};
   std::string scenario = "paper-noisy", capture, out_dir = "out/paper-experiment";
@@ -152,10 +166,10 @@ int main(int argc, char** argv) {
                  "intrinsic noise)")->capture_default_str();
   app.add_option("--set", overrides, "override a scenario field");
   app.add_option("-d,--duration", duration, "simulated seconds (3600 reproduces the paper's hour)")->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(rlg::host::above(0));
   app.add_option("--capture", capture, "replay this capture (sidecar) instead of simulating; true values then unknown");
   app.add_option("--arcsec-per-count", arcsec_per_count, "scale factor for a capture without one in its sidecar")
-      ->check(CLI::Range(1e-9, 1e9));
+      ->check(rlg::host::within(1e-9, 1e9));
   app.add_option("-o,--out", out_dir, "output folder")->capture_default_str();
   std::string python = RLG_PYTHON;
   app.add_option("--python", python, "Python with the pinned plotting packages")->capture_default_str();
@@ -163,11 +177,10 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "1: simulator and firmware in one thread; 2: on two cores (the simulator's "
                  "integration in one thread, its readout and the firmware in the other; a capture's reading in one, "
                  "the firmware in the other; the same records)")
-      ->check(CLI::Range(1, 2))->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+      ->check(rlg::host::within(1, 2))->capture_default_str();
+  if (const auto rc = rlg::host::parse_command_line(app, argc, argv)) return *rc;
   rlg::host::install_interrupt_handlers();
   try {
-    std::filesystem::create_directories(out_dir);
     rlg::fw::PipelineConfig cfg;
     rlg::host::RecordsMeta meta;
     meta.source = "rlg-paper";
@@ -179,9 +192,12 @@ int main(int argc, char** argv) {
     if (capture.empty()) {
       std::filesystem::path base;
       nlohmann::json doc = rlg::sim::scenario_document(scenario, &base);
-      for (const auto& o : overrides) rlg::sim::apply_override(doc, o);
+      rlg::sim::apply_overrides(doc, overrides);
       doc["duration_s"] = duration;
       const rlg::sim::Scenario sc = rlg::sim::parse_scenario(doc, base);
+      std::vector<rlg::host::RunFile> inputs;
+      for (const auto& f : rlg::sim::scenario_files(scenario, sc, base)) inputs.push_back({"--scenario", f});
+      check_files(inputs, out_dir);
       const auto d = rlg::sim::derive(sc);
       arcsec_per_count = d.fringe_arcsec / 4;
       lockin_true = sc.lockin_deg_per_h;
@@ -201,6 +217,9 @@ int main(int argc, char** argv) {
       src.simulator().set_truth_sink(nullptr);
     } else {
       const auto info = rlg::hal::read_capture_info(capture);
+      std::vector<rlg::host::RunFile> inputs = {{"--capture", capture}};
+      for (const auto& f : rlg::hal::capture_files(info)) inputs.push_back({fmt::format("the data of --capture {}", capture), f});
+      check_files(inputs, out_dir);
       if (!(arcsec_per_count > 0)) arcsec_per_count = rlg::host::arcsec_per_count_from_capture(capture);
       col.fs = info.sample_rate_hz;
       dither_hz = info.dither_frequency_hz.value_or(0);
@@ -219,6 +238,7 @@ int main(int argc, char** argv) {
     meta.calibration = "none";
     const std::filesystem::path dir(out_dir);
     auto write_records = [&] {
+      std::filesystem::create_directories(dir);
       rlg::host::RecordsWriter rec(dir / "records.csv", meta);
       for (const auto& r : col.records) rec.add(r);
       rec.commit();
@@ -235,12 +255,13 @@ int main(int argc, char** argv) {
       rlg::host::OutputFile report(dir / "report.json");
       report.write(rep.dump(2) + "\n");
       report.commit();
-      for (const char* f : {"fig2_x_before.png", "fig3_y_z.png", "fig4_g_after.png", "fig5_allan.png"}) {
+      for (const char* f : kFigures) {
         std::error_code ec;
         std::filesystem::remove(dir / f, ec);
       }
-      fmt::print(stderr, "rlg-paper: interrupted by {} after {:.1f} s of gyro time: wrote {}/records.csv ({} records) and "
-                 "report.json (interrupted; no analysis)\n", rlg::host::interrupt_name(), secs, out_dir, col.records.size());
+      rlg::host::message(stderr, "rlg-paper: interrupted by {} after {:.1f} s of gyro time: wrote {}/records.csv ({} "
+                         "records) and report.json (interrupted; no analysis)\n", rlg::host::interrupt_text(), secs,
+                         out_dir, col.records.size());
       return rlg::host::kInterruptedExit;
     }
     rlg::host::CalibrationOptions opt;
@@ -278,40 +299,40 @@ int main(int argc, char** argv) {
     const auto& arw_x = rx.arw;
     const auto& arw_g = rg.arw;
     // The table.
-    fmt::print("\nThe paper's experiment ({:.0f} s of records; Fan et al. 2023 used 1 h of a real gyro)\n", cal.span_s);
-    fmt::print("  {:<34} {:>14} {:>14}\n", "", "this run", "paper");
+    rlg::host::message(stdout, "\nThe paper's experiment ({:.0f} s of records; Fan et al. 2023 used 1 h of a real gyro)\n", cal.span_s);
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "", "this run", "paper");
     auto cell = [](const std::optional<double>& v, const char* f) { return v ? fmt::format(fmt::runtime(f), *v) : std::string("-"); };
-    fmt::print("  {:<34} {:>14} {:>14}\n", "ARW before compensation, deg/rt h", cell(arw_x, "{:.3e}"), "1.53e-03");
-    fmt::print("  {:<34} {:>14} {:>14}\n", "ARW after compensation, deg/rt h", cell(arw_g, "{:.3e}"), "3.14e-04");
-    fmt::print("  {:<34} {:>14} {:>14}\n", "  before, -1/2 slope line", cell(rx.arw_line, "{:.3e}"), "-");
-    fmt::print("  {:<34} {:>14} {:>14}\n", "  after, -1/2 slope line", cell(rg.arw_line, "{:.3e}"), "-");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "ARW before compensation, deg/rt h", cell(arw_x, "{:.3e}"), "1.53e-03");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "ARW after compensation, deg/rt h", cell(arw_g, "{:.3e}"), "3.14e-04");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "  before, -1/2 slope line", cell(rx.arw_line, "{:.3e}"), "-");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "  after, -1/2 slope line", cell(rg.arw_line, "{:.3e}"), "-");
     if (rf.arw || rf.arw_line) {
-      fmt::print("  {:<34} {:>14} {:>14}\n", "truth floor (input + intrinsic)", cell(rf.arw, "{:.3e}"), "-");
-      fmt::print("  {:<34} {:>14} {:>14}\n", "  floor, -1/2 slope line", cell(rf.arw_line, "{:.3e}"), "-");
+      rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "truth floor (input + intrinsic)", cell(rf.arw, "{:.3e}"), "-");
+      rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "  floor, -1/2 slope line", cell(rf.arw_line, "{:.3e}"), "-");
       std::optional<double> over, over_line;
       if (rg.arw && rf.arw && *rf.arw > 0) over = *rg.arw / *rf.arw;
       if (rg.arw_line && floor_line_on_g && *floor_line_on_g > 0) over_line = *rg.arw_line / *floor_line_on_g;
-      fmt::print("  {:<34} {:>14} {:>14}\n", "  floor, slope line on G's taus", cell(floor_line_on_g, "{:.3e}"), "-");
-      fmt::print("  {:<34} {:>14} {:>14}\n", "after / floor (fit, slope line)",
+      rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "  floor, slope line on G's taus", cell(floor_line_on_g, "{:.3e}"), "-");
+      rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "after / floor (fit, slope line)",
                  fmt::format("{} {}", cell(over, "{:.3f}"), cell(over_line, "{:.3f}")), "-");
     }
-    fmt::print("  {:<34} {:>14} {:>14}\n", "angle noise before, arcsec", cell(rx.angle_noise_arcsec, "{:.4f}"), "-");
-    fmt::print("  {:<34} {:>14} {:>14}\n", "angle noise after, arcsec", cell(rg.angle_noise_arcsec, "{:.4f}"), "-");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "angle noise before, arcsec", cell(rx.angle_noise_arcsec, "{:.4f}"), "-");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "angle noise after, arcsec", cell(rg.angle_noise_arcsec, "{:.4f}"), "-");
     std::optional<double> ratio;
     if (arw_x && arw_g && *arw_g > 0) ratio = *arw_x / *arw_g;
-    fmt::print("  {:<34} {:>14} {:>14}\n", "ratio", cell(ratio, "{:.2f}"), "4.87");
-    fmt::print("  {:<34} {:>14} {:>14}\n", "lock-in estimated, deg/h", cell(cal.lockin_deg_per_h, "{:.2f}"), "109");
-    fmt::print("  {:<34} {:>14} {:>14}\n", "lock-in true, deg/h", cell(lockin_true, "{:.2f}"), "-");
-    fmt::print("  {:<34} {:>14} {:>14}\n", "offset angle estimated, deg", fmt::format("{:.2f}", cal.offset_angle_deg), "-");
-    fmt::print("  {:<34} {:>14} {:>14}\n", "offset angle true, deg", cell(offset_true, "{:.2f}"), "-");
-    if (intrinsic && *intrinsic > 0) fmt::print("  (intrinsic white rate noise of the simulated gyro: {:.2e} deg/rt h)\n", *intrinsic);
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "ratio", cell(ratio, "{:.2f}"), "4.87");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "lock-in estimated, deg/h", cell(cal.lockin_deg_per_h, "{:.2f}"), "109");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "lock-in true, deg/h", cell(lockin_true, "{:.2f}"), "-");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "offset angle estimated, deg", fmt::format("{:.2f}", cal.offset_angle_deg), "-");
+    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "offset angle true, deg", cell(offset_true, "{:.2f}"), "-");
+    if (intrinsic && *intrinsic > 0) rlg::host::message(stdout, "  (intrinsic white rate noise of the simulated gyro: {:.2e} deg/rt h)\n", *intrinsic);
     if (rx.fit && rg.fit) {
-      fmt::print("  ARW from the IEEE 952 fit of the five terms over tau {:.0f} to {:.0f} s (X), {:.0f} to {:.0f} s (G)\n",
+      rlg::host::message(stdout, "  ARW from the IEEE 952 fit of the five terms over tau {:.0f} to {:.0f} s (X), {:.0f} to {:.0f} s (G)\n",
                  rx.fit->tau_min_s, rx.fit->tau_max_s, rg.fit->tau_min_s, rg.fit->tau_max_s);
     }
-    if (rx.line) fmt::print("  slope lines over tau {:.0f} to {:.0f} s (X), ", rx.line->tau_min_s, rx.line->tau_max_s);
-    if (rg.line) fmt::print("{:.0f} to {:.0f} s (G)", rg.line->tau_min_s, rg.line->tau_max_s);
-    fmt::print("\n");
+    if (rx.line) rlg::host::message(stdout, "  slope lines over tau {:.0f} to {:.0f} s (X), ", rx.line->tau_min_s, rx.line->tau_max_s);
+    if (rg.line) rlg::host::message(stdout, "{:.0f} to {:.0f} s (G)", rg.line->tau_min_s, rg.line->tau_max_s);
+    rlg::host::message(stdout, "\n");
     nlohmann::json rep = {{"records", col.records.size()}, {"span_s", cal.span_s}, {"arcsec_per_count", arcsec_per_count},
                           {"a", cal.a}, {"b", cal.b}, {"a_se", cal.a_se}, {"b_se", cal.b_se},
                           {"lockin_deg_h", cal.lockin_deg_per_h.value_or(0.0)}, {"offset_angle_deg", cal.offset_angle_deg},
@@ -346,27 +367,36 @@ int main(int argc, char** argv) {
       report.write(rep.dump(2) + "\n");
       report.commit();
     }
-    fmt::print("rlg-paper: wrote {}/records.csv and report.json\n", out_dir);
+    rlg::host::message(stdout, "rlg-paper: wrote {}/records.csv and report.json\n", out_dir);
     // Plots (Figs. 2-5) with the project's Python environment, when it is there.
     if (!python.empty() && std::filesystem::exists(python)) {
       bool stopped = false;
       const int rc = run_plots(python, RLG_PLOTS_SCRIPT, out_dir, stopped);
       if (stopped || rlg::host::interrupted()) {
-        fmt::print(stderr, "rlg-paper: interrupted by {} while plotting: records.csv and report.json are whole, the "
-                   "figures finished before it are in place\n", rlg::host::interrupt_name());
+        rlg::host::message(stderr, "rlg-paper: interrupted by {} while plotting: records.csv and report.json are whole, "
+                           "the figures finished before it are in place\n", rlg::host::interrupt_text());
         return rlg::host::kInterruptedExit;
       }
       if (rc != 0) {
-        fmt::print(stderr, "rlg-paper: the plots failed ({} {} {}: {})\n", python, RLG_PLOTS_SCRIPT, out_dir,
+        rlg::host::message(stderr, "rlg-paper: the plots failed ({} {} {}: {})\n", python, RLG_PLOTS_SCRIPT, out_dir,
                    rc < 0 ? "could not be started" : fmt::format("exit status {}", rc));
         return 1;
       }
     } else {
-      fmt::print("rlg-paper: no plots: {} not found (create it: /usr/bin/python3 -m venv build/venv && "
+      rlg::host::message(stdout, "rlg-paper: no plots: {} not found (create it: /usr/bin/python3 -m venv build/venv && "
                  "build/venv/bin/pip install -r host_tools/python/requirements.txt)\n", python);
     }
+  } catch (const rlg::host::UsageError& e) {
+    rlg::host::message(stderr, "rlg-paper: {}\n", e.what());
+    return rlg::host::kUsageExit;
+  } catch (const rlg::sim::ScenarioError& e) {
+    rlg::host::message(stderr, "rlg-paper: invalid scenario: {}\n", e.what());
+    return 2;
+  } catch (const rlg::hal::CaptureError& e) {
+    rlg::host::message(stderr, "rlg-paper: bad capture: {}\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "rlg-paper: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-paper: {}\n", e.what());
     return 1;
   }
   return 0;

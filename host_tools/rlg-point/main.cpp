@@ -28,8 +28,10 @@
 #include "allan.hpp"
 #include "allan_report.hpp"
 #include "calibration.hpp"
+#include "command_line.hpp"
 #include "experiment.hpp"
 #include "records.hpp"
+#include "standard_streams.hpp"
 #include "rlg/sim/json_fields.hpp"
 #include "rlg/sim/scenario.hpp"
 #include "rlg/sim/units.hpp"
@@ -159,13 +161,21 @@ std::string read_all(const std::string& file) {
   return out;
 }
 
+/// The program's data on stdout (a row, resolved points): every write
+/// checked, unlike its messages; false (said on stderr) when it failed.
+bool write_data(const std::string& text) {
+  if (std::fwrite(text.data(), 1, text.size(), stdout) == text.size() && std::fflush(stdout) == 0) return true;
+  rlg::host::message(stderr, "rlg-point: stdout: {} could not be written: {}\n", text.size() > 200 ? "the row" : text,
+                     std::strerror(errno));
+  return false;
+}
+
 json opt(const std::optional<double>& v) { return v && std::isfinite(*v) ? json(*v) : json(nullptr); }
 
 json run_point(const Point& p, bool quiet) {
   using namespace rlg;
   const auto progress = [&](double f, double speed) {
-    std::fprintf(stderr, "\rrlg-point: %5.1f %%, %.1fx real time ", 100.0 * f, speed);
-    if (f >= 1.0) std::fprintf(stderr, "\n");
+    rlg::host::message(stderr, "\rrlg-point: {:5.1f} %, {:.1f}x real time {}", 100.0 * f, speed, f >= 1.0 ? "\n" : "");
   };
   const host::ExperimentRun run =
       host::run_experiment(p.scenario, p.pipeline, quiet ? host::Progress{} : host::Progress(progress));
@@ -262,6 +272,7 @@ json run_point(const Point& p, bool quiet) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const rlg::host::StandardStreams streams = rlg::host::guard_standard_streams();
   CLI::App app{"One sweep point in process: simulate -> firmware -> calibration -> compensation -> Allan analysis "
                "against the simulator's truth; one JSON row on stdout, no capture written."};
   std::string input;
@@ -274,24 +285,30 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "no progress line");
   app.add_option("--show-scenario", show, "print a scenario (built-in name or JSON file) resolved, every field "
                  "filled in, as a point's scenario document, and exit");
-  CLI11_PARSE(app, argc, argv);
-  if (version) {
-    fmt::print("{}\n", RLG_POINT_VERSION);
-    return 0;
+  if (const auto rc = rlg::host::parse_command_line(app, argc, argv)) return *rc;
+  if (streams.stdout_closed) {
+    rlg::host::message(stderr, "rlg-point: stdout is closed (started with >&-): nowhere to write the result\n");
+    return 2;
   }
+  if (version) return write_data(fmt::format("{}\n", RLG_POINT_VERSION)) ? 0 : 1;
   if (!show.empty()) {
+    std::string text;
     try {
       std::filesystem::path base;
       const auto doc = rlg::sim::scenario_document(show, &base);
-      fmt::print("{}\n", rlg::sim::to_json(rlg::sim::parse_scenario(doc, base)).dump(2));
+      text = rlg::sim::to_json(rlg::sim::parse_scenario(doc, base)).dump(2) + "\n";
     } catch (const std::exception& e) {
-      fmt::print(stderr, "rlg-point: invalid scenario: {}: {}\n", show, e.what());
+      rlg::host::message(stderr, "rlg-point: invalid scenario: {}: {}\n", show, e.what());
       return 2;
     }
-    return 0;
+    return write_data(text) ? 0 : 1;
   }
   if (input.empty()) {
-    fmt::print(stderr, "rlg-point: give a point file (or - for stdin)\n");
+    rlg::host::message(stderr, "rlg-point: give a point file (or - for stdin)\n");
+    return 2;
+  }
+  if (input == "-" && streams.stdin_closed) {
+    rlg::host::message(stderr, "rlg-point: -: stdin is closed (started with <&-): there is no point to read\n");
     return 2;
   }
   const std::string source = input == "-" ? "<stdin>" : input;
@@ -299,47 +316,41 @@ int main(int argc, char** argv) {
   try {
     text = read_all(input);
   } catch (const std::exception& e) {
-    fmt::print(stderr, "rlg-point: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-point: {}\n", e.what());
     return 2;
   }
   if (resolve) {
     std::istringstream lines(text);
-    std::string line;
+    std::string line, out;
     int n = 0;
     try {
       while (std::getline(lines, line)) {
         ++n;
         if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
         const Point p = parse_point(parse_text(line, source));
-        json out = p.normalized;
-        out["derived"] = derived_json(p.scenario);
-        fmt::print("{}\n", out.dump());
+        json resolved = p.normalized;
+        resolved["derived"] = derived_json(p.scenario);
+        out += resolved.dump() + "\n";
       }
     } catch (const PointError& e) {
-      fmt::print(stderr, "rlg-point: invalid point: {}:{}: {}\n", source, n, e.what());
+      rlg::host::message(stderr, "rlg-point: invalid point: {}:{}: {}\n", source, n, e.what());
       return 2;
     }
-    return 0;
+    return write_data(out) ? 0 : 1;
   }
   Point p;
   try {
     p = parse_point(parse_text(text, source));
   } catch (const PointError& e) {
-    fmt::print(stderr, "rlg-point: invalid point: {}: {}\n", source, e.what());
+    rlg::host::message(stderr, "rlg-point: invalid point: {}: {}\n", source, e.what());
     return 2;
   }
   try {
-    const json row = run_point(p, quiet);
-    fmt::print("{}\n", row.dump());
     // The row is the point's whole result: a failed write (a closed pipe, a
     // full disk) must not look like success to rlg-sweep.
-    if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
-      fmt::print(stderr, "rlg-point: stdout: the result row could not be written: {}\n", std::strerror(errno));
-      return 1;
-    }
+    return write_data(run_point(p, quiet).dump() + "\n") ? 0 : 1;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "rlg-point: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-point: {}\n", e.what());
     return 1;
   }
-  return 0;
 }

@@ -11,12 +11,15 @@
 #include <fmt/format.h>
 
 #include "calibration.hpp"
+#include "command_line.hpp"
 #include "fw_record.hpp"
 #include "interrupt.hpp"
 #include "output_file.hpp"
 #include "pipeline_setup.hpp"
 #include "progress.hpp"
 #include "records.hpp"
+#include "run_files.hpp"
+#include "standard_streams.hpp"
 #include "rlg/fw/can_protocol.hpp"
 #include "rlg/fw/pipeline.hpp"
 #include "rlg/hal/replay/adc_source.hpp"
@@ -97,7 +100,7 @@ int refuse_dither_frequency(const rlg::fw::PipelineState& st, double fs, double 
   // The sample rate the nominal dither implies, to 4 significant digits (the
   // measurement is good to ~1e-4).
   const double implied_fs = std::stod(fmt::format("{:.4g}", fs * dither_hz / measured_hz));
-  fmt::print(stderr,
+  rlg::host::message(stderr,
              "rlg-run: the dither measures {:.2f} Hz in this capture, more than 5 % from the nominal {:.2f} Hz: "
              "--fs or --dither-frequency is wrong. If the dither is {:.2f} Hz the capture was sampled at about "
              "{:.0f} Hz (--fs {:.0f}); if it was sampled at {:.0f} Hz the dither is about {:.2f} Hz "
@@ -112,12 +115,12 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
   auto st = std::make_unique<rlg::fw::PipelineState>();  // once, at start-up
   const rlg::fw::Status status = rlg::fw::pipeline_init(*st, cfg, rlg::fw::RecordSink{write_record, &out});
   if (status != rlg::fw::Status::Ok) {
-    fmt::print(stderr, "rlg-run: invalid firmware configuration: {}\n", rlg::fw::status_text(status));
+    rlg::host::message(stderr, "rlg-run: invalid firmware configuration: {}\n", rlg::fw::status_text(status));
     return 2;
   }
   if (out.crossings && rlg::fw::pipeline_attach_crossing_sink(*st, rlg::fw::CrossingSink{write_crossing, &out}) !=
                            rlg::fw::Status::Ok) {
-    fmt::print(stderr, "rlg-run: cannot attach the crossings output\n");
+    rlg::host::message(stderr, "rlg-run: cannot attach the crossings output\n");
     return 1;
   }
   std::vector<std::int16_t> buf(2 * rlg::fw::kMaxBlockSamples);
@@ -148,15 +151,15 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
   progress.finish();
   if (dither_off) return refuse_dither_frequency(*st, out.fs, dither_hz);
   if (!out.error.empty()) {
-    fmt::print(stderr, "rlg-run: {}\n", out.error);
+    rlg::host::message(stderr, "rlg-run: {}\n", out.error);
     return 1;
   }
   if (end.status != rlg::fw::Status::Ok) {
-    fmt::print(stderr, "rlg-run: the firmware refused a block: {}\n", rlg::fw::status_text(end.status));
+    rlg::host::message(stderr, "rlg-run: the firmware refused a block: {}\n", rlg::fw::status_text(end.status));
     return 1;
   }
   if (end.stopped && rlg::host::interrupted()) {
-    fmt::print(stderr, "rlg-run: interrupted by {} after {} sample pairs ({:.3f} s of samples{}): keeping the {} records "
+    rlg::host::message(stderr, "rlg-run: interrupted by {} after {} sample pairs ({:.3f} s of samples{}): keeping the {} records "
                "made\n", rlg::host::interrupt_name(), done, static_cast<double>(done) / out.fs,
                total > 0 ? fmt::format(", {:.1f} % of the input", 100.0 * static_cast<double>(done) / static_cast<double>(total))
                          : std::string(),
@@ -164,7 +167,7 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
     return rlg::host::kInterruptedExit;
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  fmt::print("rlg-run: {} sample pairs in {:.2f} s ({:.1f}x real time); {} crossings, {} records; flags seen: {}\n", done,
+  rlg::host::message(stdout, "rlg-run: {} sample pairs in {:.2f} s ({:.1f}x real time); {} crossings, {} records; flags seen: {}\n", done,
              wall, static_cast<double>(done) / out.fs / wall, st->acc.crossings, out.records->count(),
              rlg::host::status_names(out.status_seen));
   return 0;
@@ -173,6 +176,7 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
 }  // namespace
 
 int main(int argc, char** argv) {
+  const rlg::host::StandardStreams streams = rlg::host::guard_standard_streams();
   CLI::App app{"Run the lock-in compensation firmware on a capture or a live simulation and write its output records "
                "(X, Y, Z per output period) as CSV."};
   std::string capture, raw, simulate;
@@ -191,20 +195,22 @@ int main(int argc, char** argv) {
   // Ranges are checked here or, for what becomes a firmware setting, by
   // pipeline_config() before anything is narrowed (--output-rate 4294968.296
   // is refused, not wrapped to 1 record/s).
-  app.add_option("--fs", fs, "raw capture, .npy: sample rate, Hz")->check(CLI::PositiveNumber);
-  app.add_option("--bits", bits, "raw capture, WAV, .npy: ADC bits (codes right-justified)")->check(CLI::Range(2, 16));
+  app.add_option("--fs", fs, "raw capture, .npy: sample rate, Hz")->check(rlg::host::above(0));
+  app.add_option("--bits", bits, "raw capture, WAV, .npy: ADC bits (codes right-justified)")->check(rlg::host::within(2, 16));
   auto* full_scale_opt = app.add_option("--full-scale", full_scale, "raw capture: ADC full scale, V (informational)")
-                             ->check(CLI::Range(1e-6, 1e4));
+                             ->check(rlg::host::within(1e-6, 1e4));
   app.add_option("--set", overrides, "simulation: override a scenario field, e.g. --set adc.bits=12");
-  app.add_option("-d,--duration", duration, "simulation: seconds to simulate")->check(CLI::PositiveNumber);
+  app.add_option("-d,--duration", duration, "simulation: seconds to simulate")->check(rlg::host::above(0));
   app.add_option("--dither-frequency", dither_hz, "nominal dither frequency, Hz (default: from the sidecar or scenario)")
-      ->check(CLI::PositiveNumber);
+      ->check(rlg::host::above(0));
   app.add_option("-r,--output-rate", output_rate, "output records per second (1 for calibration; 100, 1000 for navigation)")
       ->capture_default_str();
   app.add_option("--sync", sync, "dither removal: turnaround (default, exact for any noise injection) or midway")
       ->check(CLI::IsMember({"turnaround", "midway"}));
   app.add_option("--boxcar", boxcar, "sync low-pass: boxcar over this many turnarounds [1, 16]")->capture_default_str();
-  app.add_option("--window", window, "turnaround fit's half width, samples (default: +-45 deg of dither phase less 8 us, 340 us at 359 Hz)");
+  app.add_option("--window", window, "turnaround fit's half width, samples: at least 16 fit points a side and at most a "
+                 "quarter of the dither half cycle, 64 to 699 at 2 MHz and 359 Hz (default: +-45 deg of dither phase "
+                 "less 8 us, 340 us at 359 Hz)");
   app.add_option("--calibration", calibration, "calibration file from rlg-calib: the records then carry G = X - a Y - b Z");
   std::uint32_t estimate_window = 0, estimate_slices = 8;
   app.add_option("--estimate", estimate_window,
@@ -219,34 +225,42 @@ int main(int argc, char** argv) {
                  "also write the record frames the gyro sends on CAN (firmware/can-protocol.md) as a candump -L log");
   app.add_flag("--can-fd", can_fd, "--candump: one 48-byte CAN FD frame per record instead of six classic frames");
   app.add_flag("-q,--quiet", quiet, "no progress line");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto rc = rlg::host::parse_command_line(app, argc, argv)) return *rc;
   rlg::host::install_interrupt_handlers();  // Ctrl-C stops at a block boundary, outputs kept whole
 
   try {
     std::optional<rlg::hal::ReplayAdcSource> replay;
     std::optional<rlg::hal::StreamAdcSource> stream;
     std::optional<rlg::hal::SimAdcSource> simulation;
+    std::vector<rlg::host::RunFile> inputs;
     std::string what;
     if (!simulate.empty()) {
       std::filesystem::path base;
       nlohmann::json doc = rlg::sim::scenario_document(simulate, &base);
-      for (const auto& o : overrides) rlg::sim::apply_override(doc, o);
+      rlg::sim::apply_overrides(doc, overrides);
       if (duration > 0) doc["duration_s"] = duration;
       const rlg::sim::Scenario sc = rlg::sim::parse_scenario(doc, base);
+      for (const auto& f : rlg::sim::scenario_files(simulate, sc, base)) inputs.push_back({"the scenario", f});
       simulation.emplace(sc);
       fs = sc.sample_rate_hz;
       bits = sc.adc_bits;
       if (dither_hz <= 0) dither_hz = sc.dither_frequency_hz;
       what = fmt::format("simulating \"{}\"", sc.name);
     } else {
+      if (raw == "-" && streams.stdin_closed) {
+        throw rlg::host::UsageError("--raw -: stdin is closed (started with <&-): there are no samples to read");
+      }
       const rlg::hal::CaptureHints hints{bits, fs, full_scale_opt->count() ? full_scale : 0.0};
       const rlg::hal::CaptureInfo info = !capture.empty() ? rlg::hal::open_capture(capture, hints)
                                                           : rlg::hal::describe_raw_capture(raw, fs, bits, full_scale);
-      if (dither_hz <= 0) dither_hz = info.dither_frequency_hz.value_or(0.0);
-      if (dither_hz <= 0) {
-        fmt::print(stderr, "rlg-run: give --dither-frequency (the capture does not say)\n");
-        return 2;
+      if (!capture.empty()) {
+        inputs.push_back({"--capture", capture});
+        for (const auto& f : rlg::hal::capture_files(info)) inputs.push_back({fmt::format("the data of --capture {}", capture), f});
+      } else {
+        inputs.push_back({"--raw", raw == "-" ? std::filesystem::path("/dev/stdin") : std::filesystem::path(raw)});
       }
+      if (dither_hz <= 0) dither_hz = info.dither_frequency_hz.value_or(0.0);
+      if (dither_hz <= 0) throw rlg::host::UsageError("give --dither-frequency (the capture does not say)");
       fs = info.sample_rate_hz;
       bits = info.bits;
       if (info.is_stream()) {
@@ -257,6 +271,12 @@ int main(int argc, char** argv) {
         what = fmt::format("replaying {}", info.data_file.filename().string());
       }
     }
+    if (!calibration.empty()) inputs.push_back({"--calibration", calibration});
+    std::vector<rlg::host::RunFile> outputs = {{"--out", out}};
+    if (!crossings_out.empty()) outputs.push_back({"--crossings", crossings_out});
+    if (!candump_out.empty()) outputs.push_back({"--candump", candump_out});
+    rlg::host::check_run_files(inputs, outputs);
+
     rlg::host::FirmwareSettings settings = rlg::host::settings_for(fs, bits, dither_hz);
     settings.output_rate_hz = output_rate;
     settings.sync = sync == "midway" ? rlg::fw::SyncMethod::MidwayPhase : rlg::fw::SyncMethod::Turnaround;
@@ -267,7 +287,9 @@ int main(int argc, char** argv) {
     settings.estimate_slices = estimate_slices;
     if (!calibration.empty()) {
       settings.compensation = rlg::host::read_calibration_file(calibration, fs);  // its sample rate must be this run's
-      if (!settings.compensation->warning.empty()) fmt::print(stderr, "rlg-run: warning: {}\n", settings.compensation->warning);
+      if (!settings.compensation->warning.empty()) {
+        rlg::host::message(stderr, "rlg-run: warning: {}\n", settings.compensation->warning);
+      }
     }
     const rlg::fw::PipelineConfig cfg = rlg::host::pipeline_config(settings);
 
@@ -298,19 +320,25 @@ int main(int argc, char** argv) {
                    : stream   ? run(*stream, cfg, outs, quiet, what, user_rates, dither_hz)
                               : run(*replay, cfg, outs, quiet, what, user_rates, dither_hz);
     if (rc != 0 && rc != rlg::host::kInterruptedExit) return rc;
-    if (stream && rc == 0) fmt::print(stderr, "rlg-run: {}\n", stream->end_report(outs.last_end_sample, outs.records->count()));
+    if (stream && rc == 0) {
+      rlg::host::message(stderr, "rlg-run: {}\n", stream->end_report(outs.last_end_sample, outs.records->count()));
+    }
     outs.records->commit();
     if (outs.crossings) outs.crossings->commit();
     if (outs.candump) outs.candump->commit();
-    fmt::print("rlg-run: wrote {}{}{}{}\n", out, crossings_out.empty() ? "" : " and " + crossings_out,
-               candump_out.empty() ? "" : " and " + candump_out,
-               rc == 0 ? "" : fmt::format(" ({} records, up to the {})", outs.records->count(), rlg::host::interrupt_name()));
+    rlg::host::message(stdout, "rlg-run: wrote {}{}{}{}\n", out, crossings_out.empty() ? "" : " and " + crossings_out,
+                       candump_out.empty() ? "" : " and " + candump_out,
+                       rc == 0 ? "" : fmt::format(" ({} records, up to the {})", outs.records->count(),
+                                                  rlg::host::interrupt_name()));
     return rc;
+  } catch (const rlg::host::UsageError& e) {
+    rlg::host::message(stderr, "rlg-run: {}\n", e.what());
+    return rlg::host::kUsageExit;
   } catch (const rlg::hal::CaptureError& e) {
-    fmt::print(stderr, "rlg-run: bad capture: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-run: bad capture: {}\n", e.what());
     return 2;
   } catch (const rlg::host::CalibrationError& e) {
-    fmt::print(stderr, "rlg-run: bad calibration: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-run: bad calibration: {}\n", e.what());
     return 2;
   } catch (const rlg::host::SettingsError& e) {
     // The setting as the user gave it: an option, or the capture's or scenario's value.
@@ -323,16 +351,13 @@ int main(int argc, char** argv) {
                        : f == "window_half_width"   ? " (--window)"
                        : f == "estimate_records"    ? " (--estimate, --estimate-slices)"
                                                     : "";
-    fmt::print(stderr, "rlg-run: invalid firmware configuration{}: {}\n", from, e.what());
+    rlg::host::message(stderr, "rlg-run: invalid firmware configuration{}: {}\n", from, e.what());
     return 2;
   } catch (const rlg::sim::ScenarioError& e) {
-    fmt::print(stderr, "rlg-run: invalid scenario: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-run: invalid scenario: {}\n", e.what());
     return 2;
-  } catch (const rlg::host::OutputError& e) {
-    fmt::print(stderr, "rlg-run: {}\n", e.what());
-    return 1;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "rlg-run: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-run: {}\n", e.what());
     return 1;
   }
 }

@@ -3,18 +3,19 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <iostream>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "command_line.hpp"
 #include "interrupt.hpp"
 #include "output_file.hpp"
 #include "progress.hpp"
+#include "run_files.hpp"
+#include "standard_streams.hpp"
 #include "rlg/sim/capture.hpp"
 #include "rlg/sim/scenario.hpp"
 #include "rlg/sim/simulator.hpp"
@@ -43,28 +44,31 @@ class Tee final : public TruthSink {
   TruthSink* b_;
 };
 
-void print_report(std::FILE* f, const Simulator& sim, const ValidationReport& r) {
+std::string report_text(const Simulator& sim, const ValidationReport& r) {
+  std::string t;
   const auto& d = sim.derived();
   const auto& sc = sim.scenario();
-  fmt::print(f, "\nrlg-sim validation report: scenario \"{}\", {:.1f} s simulated\n", sc.name, r.duration_s);
-  fmt::print(f, "  gyro: K = {:.1f} fringes/rad ({:.4f} arcsec/fringe), lock-in {:.1f} deg/h = {:.2f} rad/s of beat\n",
+  t += fmt::format("\nrlg-sim validation report: scenario \"{}\", {:.1f} s simulated\n", sc.name, r.duration_s);
+  t += fmt::format("  gyro: K = {:.1f} fringes/rad ({:.4f} arcsec/fringe), lock-in {:.1f} deg/h = {:.2f} rad/s of beat\n",
              d.scale_factor_fringes_per_rad, d.fringe_arcsec, sc.lockin_deg_per_h, d.lockin_beat_rad_per_s);
-  fmt::print(f, "  dither: {:.1f} Hz, {:.2f} arcsec amplitude, {:.1f} kHz peak beat; beat bound {:.1f} kHz vs Nyquist {:.1f} kHz\n",
+  t += fmt::format("  dither: {:.1f} Hz, {:.2f} arcsec amplitude, {:.1f} kHz peak beat; beat bound {:.1f} kHz vs Nyquist {:.1f} kHz\n",
              sc.dither_frequency_hz, d.dither_amplitude_rad / kRadPerArcsec, d.dither_peak_beat_hz / 1e3,
              r.max_beat_hz / 1e3, r.nyquist_hz / 1e3);
-  fmt::print(f, "  crossings: {} found, {:.0f} expected (2 f_d T)\n", r.crossings, r.crossings_expected);
-  fmt::print(f, "  stationary phase (eq. 3) vs integration, {} crossings: correlation {:.6f}, slope {:.5f}, "
+  t += fmt::format("  crossings: {} found, {:.0f} expected (2 f_d T)\n", r.crossings, r.crossings_expected);
+  t += fmt::format("  stationary phase (eq. 3) vs integration, {} crossings: correlation {:.6f}, slope {:.5f}, "
              "residual {:.3e} rad rms (errors {:.3e} rad rms)\n",
              r.crossings_compared, r.sp_correlation, r.sp_slope, r.sp_residual_rms_rad, r.crossing_error_rms_rad);
-  fmt::print(f, "  ARW of the dither-free counts: {:.3e} deg/sqrt(h) (+-{:.0f} %), theory {:.3e} deg/sqrt(h)\n",
+  t += fmt::format("  ARW of the dither-free counts: {:.3e} deg/sqrt(h) (+-{:.0f} %), theory {:.3e} deg/sqrt(h)\n",
              r.arw_deg_rt_h, 100.0 * r.arw_ci_fraction, r.arw_theory_deg_rt_h);
-  fmt::print(f, "  counts identity (dither-free = input + sum of crossing errors): max residual {:.2e} fringe over {} periods\n",
+  t += fmt::format("  counts identity (dither-free = input + sum of crossing errors): max residual {:.2e} fringe over {} periods\n",
              r.identity_max_residual_fringes, r.identity_periods);
+  return t;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  const rlg::host::StandardStreams streams = rlg::host::guard_standard_streams();
   CLI::App app{"Simulate a mechanically dithered ring laser gyro: beat equation with dither, lock-in and noise; "
                "writes the two photodiode ADC channels as a capture with truth files and prints a validation report."};
   std::string scenario_name = "paper";
@@ -81,9 +85,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--set", overrides, "override a scenario field, e.g. --set adc.bits=12 (repeatable)");
   app.add_option("-d,--duration", duration_s, "simulated duration in s (default: the scenario's duration_s)")
-      ->check(CLI::PositiveNumber);
+      ->check(rlg::host::above(0));
   app.add_option("--seed", seed, "random seed (default: the scenario's)")
-      ->check(CLI::NonNegativeNumber)  // "-1" would wrap to 2^64 - 1
+      ->check(rlg::host::at_least(0))  // "-1" would wrap to 2^64 - 1
       ->each([&](const std::string&) { seed_given = true; });
   app.add_option("-o,--out", out_dir, "output folder for capture.bin, capture.json, truth_*.csv, report.json; - for the "
                  "samples to stdout (then --meta)")
@@ -93,41 +97,45 @@ int main(int argc, char** argv) {
   app.add_flag("--no-capture", no_capture, "do not write the capture and truth files (report only)");
   int threads = 2;
   app.add_option("--threads", threads, "1: one thread; 2: the integration and the readout in two (the same bytes)")
-      ->check(CLI::Range(1, 2))->capture_default_str();
+      ->check(rlg::host::within(1, 2))->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "no progress line");
   app.add_flag("--list-scenarios", list, "list the built-in scenarios and exit");
   app.add_option("--show-scenario", show, "print a built-in scenario's JSON (to copy and edit) and exit");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto rc = rlg::host::parse_command_line(app, argc, argv)) return *rc;
 
   if (list) {
     for (const auto& n : builtin_scenario_names()) {
       const Scenario s = load_scenario(n);
-      fmt::print("{:12s} {}\n", n, s.description);
+      rlg::host::message(stdout, "{:12s} {}\n", n, s.description);
     }
     return 0;
   }
   if (!show.empty()) {
     const auto text = builtin_scenario_text(show);
     if (text.empty()) {
-      fmt::print(stderr, "rlg-sim: no built-in scenario \"{}\"\n", show);
+      rlg::host::message(stderr, "rlg-sim: no built-in scenario \"{}\"\n", show);
       return 2;
     }
-    fmt::print("{}", text);
+    rlg::host::write_message(stdout, text);
     return 0;
   }
 
   const bool to_stdout = out_dir == "-";
   if (to_stdout != !meta_dir.empty()) {
-    fmt::print(stderr, "rlg-sim: {}\n", to_stdout ? "--out - needs --meta DIR for the sidecar and the truth files"
-                                                 : "--meta is for --out - (the samples to stdout)");
+    rlg::host::message(stderr, "rlg-sim: {}\n", to_stdout ? "--out - needs --meta DIR for the sidecar and the truth files"
+                                                          : "--meta is for --out - (the samples to stdout)");
+    return 2;
+  }
+  if (to_stdout && streams.stdout_closed) {
+    rlg::host::message(stderr, "rlg-sim: --out -: stdout is closed (started with >&-): nowhere to write the samples; "
+                       "nothing written\n");
     return 2;
   }
   if (to_stdout && ::isatty(STDOUT_FILENO)) {
-    fmt::print(stderr, "rlg-sim: --out -: stdout is a terminal; pipe the samples on (rlg-sim ... --out - --meta DIR | "
-                       "rlg-run --raw - ...)\n");
+    rlg::host::message(stderr, "rlg-sim: --out -: stdout is a terminal; pipe the samples on (rlg-sim ... --out - --meta "
+                       "DIR | rlg-run --raw - ...)\n");
     return 2;
   }
-  if (to_stdout) std::signal(SIGPIPE, SIG_IGN);  // a reader that goes away is EPIPE, reported, not a silent death
   std::FILE* text = to_stdout ? stderr : stdout;  // stdout carries the samples
   const std::string files_dir = to_stdout ? meta_dir : out_dir;
 
@@ -135,7 +143,7 @@ int main(int argc, char** argv) {
   try {
     std::filesystem::path base;
     nlohmann::json doc = scenario_document(scenario_name, &base);
-    for (const auto& o : overrides) apply_override(doc, o);
+    apply_overrides(doc, overrides);
     if (duration_s > 0) doc["duration_s"] = duration_s;
     if (seed_given) doc["seed"] = seed;
     try {
@@ -143,9 +151,27 @@ int main(int argc, char** argv) {
     } catch (const ScenarioError& e) {
       throw ScenarioError(fmt::format("{}: {}", scenario_name, e.what()));
     }
+    if (!no_capture) {
+      std::vector<rlg::host::RunFile> inputs, outputs;
+      for (const auto& f : scenario_files(scenario_name, sc, base)) inputs.push_back({"--scenario", f});
+      const std::filesystem::path dir(files_dir);
+      const std::string where = to_stdout ? "--meta" : "--out";
+      if (to_stdout) {
+        outputs.push_back({"--out - (stdout)", "/dev/stdout"});
+      } else {
+        outputs.push_back({where, dir / "capture.bin"});
+      }
+      for (const char* f : {"capture.json", "truth_crossings.csv", "truth_periods.csv", "report.json"}) {
+        outputs.push_back({where, dir / f});
+      }
+      rlg::host::check_run_files(inputs, outputs);
+    }
   } catch (const ScenarioError& e) {
-    fmt::print(stderr, "rlg-sim: invalid scenario: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-sim: invalid scenario: {}\n", e.what());
     return 2;
+  } catch (const rlg::host::UsageError& e) {
+    rlg::host::message(stderr, "rlg-sim: {}\n", e.what());
+    return rlg::host::kUsageExit;
   }
 
   try {
@@ -165,14 +191,25 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     rlg::host::Progress progress("rlg-sim", !quiet && sc.duration_s > 2.0);
     // SIGINT / SIGTERM: stop at a block boundary; the capture then holds the
-    // pairs written, its sidecar says so, the truth files run up to there.
+    // pairs written, its sidecar says so, the truth files run up to there. A
+    // stream whose reader went away (interrupted with it, in a pipeline) ends
+    // the capture the same way, at the pairs the stream took.
     rlg::host::install_interrupt_handlers();
     std::int64_t done = 0;
+    std::string stream_closed;
     for (; done < total && !rlg::host::interrupted();) {
       const std::int64_t n = std::min(kBlock, total - done);
       std::span<std::int16_t> block(buf.data(), static_cast<std::size_t>(2 * n));
       sim.generate(block);
-      if (writer) writer->write_samples(block);
+      if (writer) {
+        try {
+          writer->write_samples(block);
+        } catch (const StreamClosedError& e) {
+          stream_closed = e.what();
+          done = writer->pairs_written();
+          break;
+        }
+      }
       done += n;
       if (progress.due(done == total)) {
         const double wall = progress.elapsed_s();
@@ -193,8 +230,10 @@ int main(int argc, char** argv) {
                           {"real_time_factor", wall > 0 ? simulated_s / wall : 0.0},
                           {"clipped_codes", sim.stats().clipped_samples}};
     if (stopped) {
-      run["interrupted"] = {{"signal", rlg::host::interrupt_name()}, {"sample_pairs_written", done},
-                            {"sample_pairs_planned", total}, {"simulated_s", simulated_s}};
+      run["interrupted"] = {{"signal", rlg::host::interrupted() ? nlohmann::json(rlg::host::interrupt_name()) : nullptr},
+                            {"signals_received", rlg::host::interrupt_count()},
+                            {"sample_pairs_written", done}, {"sample_pairs_planned", total}, {"simulated_s", simulated_s}};
+      if (!stream_closed.empty()) run["interrupted"]["stream_closed"] = stream_closed;
     }
     if (writer) {
       writer->finish(run);
@@ -204,27 +243,32 @@ int main(int argc, char** argv) {
       rf.write(rep.dump(2) + "\n");
       rf.commit();
     }
-    print_report(text, sim, report);
-    fmt::print(text, "  speed: {:.1f} s simulated in {:.1f} s wall ({:.1f}x real time); {} clipped ADC codes\n",
-               simulated_s, wall, simulated_s / wall, sim.stats().clipped_samples);
+    rlg::host::write_message(text, report_text(sim, report));
+    rlg::host::message(text, "  speed: {:.1f} s simulated in {:.1f} s wall ({:.1f}x real time); {} clipped ADC codes\n",
+                       simulated_s, wall, simulated_s / wall, sim.stats().clipped_samples);
     if (writer && to_stdout) {
-      fmt::print(text, "  wrote {} sample pairs to stdout; {}/capture.json, truth_crossings.csv, truth_periods.csv, "
-                 "report.json\n", done, meta_dir);
+      rlg::host::message(text, "  wrote {} sample pairs to stdout; {}/capture.json, truth_crossings.csv, "
+                         "truth_periods.csv, report.json\n", done, meta_dir);
     } else if (writer) {
-      fmt::print("  wrote {}/capture.bin, capture.json, truth_crossings.csv, truth_periods.csv, report.json\n", out_dir);
+      rlg::host::message(stdout, "  wrote {}/capture.bin, capture.json, truth_crossings.csv, truth_periods.csv, "
+                         "report.json\n", out_dir);
+    }
+    if (!stream_closed.empty()) {
+      rlg::host::message(stderr, "rlg-sim: {}{}; kept {}/capture.json (its sample_pairs: the {} pairs written, "
+                         "run.interrupted), the truth files up to there and report.json\n", stream_closed,
+                         rlg::host::interrupted() ? fmt::format(", after {}", rlg::host::interrupt_text()) : "",
+                         meta_dir, done);
+      return rlg::host::interrupted() ? rlg::host::kInterruptedExit : 1;
     }
     if (stopped) {
-      fmt::print(stderr, "rlg-sim: interrupted by {} after {} of {} sample pairs ({:.3f} of {:.1f} s){}\n",
-                 rlg::host::interrupt_name(), done, total, simulated_s, sc.duration_s,
-                 writer ? ": the capture and its sidecar hold the pairs written, the truth files run up to there" : "");
+      rlg::host::message(stderr, "rlg-sim: interrupted by {} after {} of {} sample pairs ({:.3f} of {:.1f} s){}\n",
+                         rlg::host::interrupt_text(), done, total, simulated_s, sc.duration_s,
+                         writer ? ": the capture and its sidecar hold the pairs written, the truth files run up to there"
+                                : "");
       return rlg::host::kInterruptedExit;
     }
-  } catch (const StreamClosedError& e) {
-    fmt::print(stderr, "rlg-sim: {}; stopped, nothing written to {} (its files appear whole or not at all)\n",
-               e.what(), meta_dir);
-    return 1;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "rlg-sim: {}\n", e.what());
+    rlg::host::message(stderr, "rlg-sim: {}\n", e.what());
     return 1;
   }
   return 0;

@@ -41,7 +41,9 @@ set_tests_properties(rlg_run.bad_config PROPERTIES
 
 # Streams: rlg-sim's samples on stdout (--out - --meta DIR) through a pipe into rlg-run, no capture on disk: the
 # records equal the replay of the same capture from its file. A cut stream gives a prefix of them and says where
-# it ended. The reader of rlg-sim's stdout going away is a message and exit code 1, not a death by SIGPIPE (141).
+# it ended. The reader of rlg-sim's stdout going away is a message and exit code 1, not a death by SIGPIPE (141),
+# and the sidecar of the pairs written stays. (No ';' in these expressions: CMake would split one into two, either
+# of which passes.)
 set(streams sh ${CMAKE_CURRENT_SOURCE_DIR}/test_streams.sh)
 set(bin $<TARGET_FILE_DIR:rlg-run>)
 add_test(NAME rlg_run.stream_from_rlg_sim_equals_the_file COMMAND ${streams} pipe ${bin} ${out})
@@ -65,7 +67,7 @@ set_tests_properties(rlg_sim.stdout_is_the_capture PROPERTIES FIXTURES_REQUIRED 
   PASS_REGULAR_EXPRESSION "stdout holds capture.bin's 24000000 bytes")
 add_test(NAME rlg_sim.stdout_reader_goes_away COMMAND ${streams} epipe ${bin} ${out})
 set_tests_properties(rlg_sim.stdout_reader_goes_away PROPERTIES
-  PASS_REGULAR_EXPRESSION "rlg-sim: stdout: the reader closed the stream \\(broken pipe\\) after [0-9]+ sample pairs; stopped, no sidecar written.*rlg-sim exit 1")
+  PASS_REGULAR_EXPRESSION "rlg-sim: stdout: the reader closed the stream \\(broken pipe\\) after [0-9]+ sample pairs. kept epipe_meta/capture.json .*rlg-sim exit 1: the sidecar holds the [0-9]+ pairs written")
 add_test(NAME rlg_sim.stdout_needs_meta COMMAND rlg-sim -d 1 --out -)
 set_tests_properties(rlg_sim.stdout_needs_meta PROPERTIES PASS_REGULAR_EXPRESSION "--out - needs --meta DIR")
 # rlg-paper on two threads (the simulator's integration in one; its readout and the firmware in the other): the same records as on one.

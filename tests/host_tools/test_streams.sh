@@ -54,8 +54,15 @@ case "$case_name" in
     cat capture/capture.bin | "$bin/rlg-run" --raw - --fs 2000000 --bits 12 --dither-frequency 359 -q -o bad.csv
     echo "exit $?"
     ;;
-  epipe)  # the reader of rlg-sim's stdout goes away: a message and exit 1, not a death by SIGPIPE (141)
-    { "$bin/rlg-sim" -d 10 --out - --meta epipe_meta -q; echo "rlg-sim exit $?" >&2; } | head -c 1000 > /dev/null
+  epipe)  # the reader of rlg-sim's stdout goes away: a message and exit 1, not a death by SIGPIPE (141); the
+          # sidecar and truth of the pairs the pipe took are kept
+    rm -rf epipe_meta
+    { set +e; "$bin/rlg-sim" -d 10 --out - --meta epipe_meta -q 2> epipe.err; echo $? > epipe.rc; } | head -c 1000 > /dev/null
+    cat epipe.err
+    said=$(sed -n 's/.*(broken pipe) after \([0-9]*\) sample pairs.*/\1/p' epipe.err)
+    kept=$(sed -n 's/.*"sample_pairs": \([0-9]*\).*/\1/p' epipe_meta/capture.json)
+    if [ -n "$said" ] && [ "$said" = "$kept" ]; then what="the sidecar holds the $kept pairs written"; else what="the sidecar holds $kept"; fi
+    echo "rlg-sim exit $(cat epipe.rc): $what"
     ;;
   paper_threads)  # simulator | firmware through the block queue: the records of the one-thread run
     "$bin/rlg-paper" -d 70 --threads 1 --python '' -o paper_t1 > /dev/null 2>&1
