@@ -3,22 +3,25 @@
 
 Usage: rlg_plots.py OUT_DIR   (reads OUT_DIR/records.csv and OUT_DIR/report.json)
 Writes fig2_x_before.png, fig3_y_z.png, fig4_g_after.png, fig5_allan.png, each whole or not at
-all: drawn into a temporary file beside it, flushed to disk and renamed over it (a failure, or
-SIGINT from rlg-paper, removes the temporary file and leaves an existing figure as it was).
+all (output_file.write_whole: drawn into a temporary file beside it, flushed to disk and renamed
+over it; a failure, or SIGINT from rlg-paper, removes the temporary file and leaves an existing
+figure as it was).
 Exit status 0 when every figure is in place, 1 (with the file and the reason) when one failed.
 """
 import csv
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
-import matplotlib
+from standard_streams import guard_standard_streams, message, write_data
+
+guard_standard_streams()  # before anything opens a file
+import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from output_file import write_whole  # noqa: E402
 
 
 def read_records(path):
@@ -51,24 +54,11 @@ def main(out_dir):
 
     def save(fig, name):
         fig.tight_layout()
-        target = out / name
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.tmp-", suffix=".png")
         try:
-            with os.fdopen(fd, "wb") as f:
-                fig.savefig(f, dpi=110, format="png")
-                f.flush()
-                os.fsync(f.fileno())
-            os.chmod(tmp, 0o666 & ~current_umask())
-            os.replace(tmp, target)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except FileNotFoundError:
-                pass
-            raise
+            target = write_whole(out / name, lambda p: fig.savefig(p, dpi=110, format="png"), "rlg_plots.py")
         finally:
             plt.close(fig)
-        print(target)
+        write_data(f"{target}\n")
 
     fig, ax = plt.subplots(figsize=(8, 3.2))
     ax.plot(t, x * arcsec, lw=0.8)
@@ -127,18 +117,14 @@ def main(out_dir):
     save(fig, "fig5_allan.png")
 
 
-def current_umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 if __name__ == "__main__":
     if len(sys.argv) != 2:
-        sys.exit(__doc__)
+        message(__doc__)
+        sys.exit(2)
     try:
         main(sys.argv[1])
     except KeyboardInterrupt:
         sys.exit(130)
     except OSError as e:
-        sys.exit(f"rlg_plots.py: {e.filename2 or e.filename or sys.argv[1]}: {e.strerror or e}")
+        message(f"rlg_plots.py: {e.filename2 or e.filename or sys.argv[1]}: {e.strerror or e}")
+        sys.exit(1)

@@ -35,7 +35,9 @@ def run_point(point: dict, rlg_point: str) -> dict:
     proc = subprocess.run([rlg_point, "-q", "-"], input=json.dumps(point), capture_output=True, text=True,
                           preexec_fn=_die_with_parent)
     if proc.returncode != 0:
-        raise PointFailed(f"rlg-point exited {proc.returncode} on {socket.gethostname()}: {proc.stderr.strip()}")
+        status = f"exited {proc.returncode}" if proc.returncode > 0 else f"was killed by signal {-proc.returncode}"
+        raise PointFailed(f"rlg-point {status} on {socket.gethostname()}: "
+                          f"{proc.stderr.strip() or '(nothing on stderr)'}")
     row = json.loads(proc.stdout)
     # Where it ran (provenance, not a result: left out when rows are compared).
     row["run_host"] = socket.gethostname()

@@ -20,7 +20,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .results import _atomic_write, _no_sigint
+import interrupt
+from output_file import write_whole
 
 FLOOR_RATIO_LOW = 0.90
 FLOOR_RATIO_HIGH = 1.10
@@ -154,10 +155,10 @@ def render(sweep, points, rows):
 
 
 def write(sweep, points, rows, path: Path):
-    """envelope.md, whole or not at all (the results table's own temporary file, fsync, rename)."""
+    """envelope.md, whole or not at all (output_file.write_whole, as the results table)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     text = render(sweep, points, rows)
-    with _no_sigint():
-        _atomic_write(path, lambda p: Path(p).write_text(text, encoding="utf-8"))
+    with interrupt.held():
+        write_whole(path, lambda p: Path(p).write_text(text, encoding="utf-8"), "rlg-sweep")
     return path

@@ -1,7 +1,9 @@
 """Executors: one code path, a dask.distributed Client, whatever made it.
 
 - local (default): a LocalCluster of worker processes on this machine, one
-  thread each, on 127.0.0.1 only, no dashboard;
+  thread each, on 127.0.0.1 only; its scheduler serves no dashboard nor any
+  other HTTP page (distributed would listen on 8787 with info pages even
+  with dashboard_address=None) unless --dashboard asks for one;
 - --scheduler tcp://HOST:8786: an existing cluster (dask scheduler + dask
   worker processes);
 - --slurm: dask-jobqueue's SLURMCluster, workers as Slurm jobs.
@@ -19,6 +21,10 @@ import contextlib
 import logging
 import os
 from dataclasses import dataclass
+from pathlib import Path
+
+# The local cluster's workers ignore SIGINT (worker_signals.py says why).
+WORKER_PRELOAD = Path(__file__).resolve().parent / "worker_signals.py"
 
 
 # Dask's own housekeeping, slowed down: a point runs for tens of seconds, so a
@@ -48,6 +54,7 @@ def quiet_environment() -> list[str]:
 class ExecutorOptions:
     scheduler: str | None = None
     workers: int | None = None          # local: worker processes (default: all cores)
+    dashboard: str | None = None        # local: the dashboard's address, None for none
     slurm: bool = False
     slurm_partition: str | None = None
     slurm_cores: int = 1
@@ -108,13 +115,21 @@ def _client_for(opt, log, Client, LocalCluster):
             cluster.close()
         return
     n = opt.workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, worker_dashboard_address=None, scheduler_port=0,
-                           silence_logs=logging.CRITICAL)
+    # The scheduler always starts its HTTP server (on dashboard_address, 8787 when that is None): without
+    # --dashboard it gets a port of its own on 127.0.0.1 and no routes at all.
+    import dask
+
+    http = {} if opt.dashboard else {"distributed.scheduler.http.routes": []}
+    with dask.config.set(http):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=opt.dashboard or "127.0.0.1:0", worker_dashboard_address=None,
+                               scheduler_port=0, silence_logs=logging.CRITICAL,
+                               scheduler_kwargs={"dashboard": bool(opt.dashboard)}, preload=[str(WORKER_PRELOAD)])
     try:
         client = Client(cluster)
         try:
-            log(f"rlg-sweep: local cluster, {n} worker process(es) on 127.0.0.1")
+            log(f"rlg-sweep: local cluster, {n} worker process(es) on 127.0.0.1"
+                + (f", dashboard at http://{opt.dashboard}/status" if opt.dashboard else ""))
             yield client
         finally:
             client.close()

@@ -2,18 +2,19 @@
 the improvement (ARW before / after), ARW after / truth floor and the
 lock-in error; for every 1-D slice, the same three as line plots. Seeds are
 averaged (the line plots show their spread). The paper's operating point is
-marked. Each figure is written to a temporary file and renamed."""
+marked. Each figure is written whole (output_file.write_whole)."""
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
+import interrupt
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from output_file import write_whole  # noqa: E402
 
 METRICS = [
     ("improvement", "improvement (ARW before / after)", "viridis", False),
@@ -79,10 +80,11 @@ def _flagged(rows):
 
 def _save(fig, path: Path):
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        with interrupt.held():
+            write_whole(path, lambda p: fig.savefig(p, dpi=110, bbox_inches="tight", format="png"), "rlg-sweep")
+    finally:
+        plt.close(fig)
 
 
 def _heatmaps(s, cells, op, title):

@@ -1,55 +1,24 @@
 """The results table: rows keyed by the point's hash, in a Parquet file with a
-CSV beside it. Both are rewritten whole after every finished row, each to a
-temporary file in the same folder, flushed to disk and renamed over the old
-one, with SIGINT held off for the moment of the write: a reader (or a resumed
-sweep) sees the old table or the new one, never a part of one, and a row that
-has finished is on disk before the next one is awaited.
+CSV beside it. Both are rewritten whole after every finished row
+(host_tools/python/output_file.py: a temporary file in the same folder,
+flushed to disk and renamed over the old one), with SIGINT and SIGTERM held
+off for the moment of the write: a reader (or a resumed sweep) sees the old
+table or the new one, never a part of one, and a row that has finished is on
+disk before the next one is awaited.
 """
 from __future__ import annotations
 
 import json
-import os
-import signal
-import threading
-from contextlib import contextmanager
 from pathlib import Path
 
+import interrupt
 import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
+from output_file import write_whole
 
 # Columns that say where and how fast a row was made, not what it measured.
 PROVENANCE = ("wall_s", "cpu_s", "run_host", "run_worker")
-
-
-@contextmanager
-def _no_sigint():
-    """Hold SIGINT (Ctrl-C) until the block is done (main thread only)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
-def _atomic_write(path: Path, write):
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        write(tmp)
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    dfd = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(dfd)
-    finally:
-        os.close(dfd)
 
 
 class Results:
@@ -60,6 +29,7 @@ class Results:
         self.parquet = self.folder / "results.parquet"
         self.csv = self.folder / "results.csv"
         self.rows: dict[str, dict] = {}
+        self.on_disk = 0  # rows in the table as last written (or read)
 
     def load(self):
         if self.parquet.exists():
@@ -69,6 +39,7 @@ class Results:
                 raise RuntimeError(f"{self.parquet}: cannot read the results to resume from: {e}") from None
             for row in table.to_pylist():
                 self.rows[row["key"]] = row
+        self.on_disk = len(self.rows)
         return self
 
     def __contains__(self, key):
@@ -92,10 +63,11 @@ class Results:
     def write(self):
         table = self.table()
         self.folder.mkdir(parents=True, exist_ok=True)
-        with _no_sigint():
-            _atomic_write(self.parquet, lambda p: pq.write_table(table, p))
+        with interrupt.held():
+            write_whole(self.parquet, lambda p: pq.write_table(table, p), "rlg-sweep")
             # CSV: the nested-free copy for spreadsheets; the point column is JSON text already.
-            _atomic_write(self.csv, lambda p: pacsv.write_csv(table, p))
+            write_whole(self.csv, lambda p: pacsv.write_csv(table, p), "rlg-sweep")
+        self.on_disk = len(self.rows)
 
 
 def comparable(row: dict) -> dict:

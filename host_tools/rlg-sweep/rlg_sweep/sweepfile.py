@@ -93,6 +93,17 @@ def _check_keys(path, where, table, allowed):
             _fail(path, f"{where}.{k}" if where else k, f"unknown field (allowed here: {', '.join(sorted(allowed))})")
 
 
+# A sweep's and a slice's name become file names (out/sweep/<name>/, plots/<slice>.png): plain ones only.
+_FILE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$")
+
+
+def _file_name(path, where, v):
+    if not isinstance(v, str) or not _FILE_NAME.match(v) or ".." in v:
+        _fail(path, where, f"{v!r} is not a plain file name (letters, digits, '.', '_', '-'; it names the results "
+              "folder or a picture)")
+    return v
+
+
 def _number(path, where, v):
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
         _fail(path, where, f"expected a finite number, got {v!r}")
@@ -154,7 +165,7 @@ def load(path) -> Sweep:
     except tomllib.TOMLDecodeError as e:
         raise SweepError(f"{path}: not valid TOML: {e}") from None
     _check_keys(path, "", doc, TOP_KEYS)
-    name = doc.get("name", path.stem)
+    name = _file_name(path, "name", doc.get("name", path.stem))
     base = doc.get("base")
     if not isinstance(base, str) or not base:
         _fail(path, "base", "missing: a built-in scenario name (paper, paper-noisy) or a scenario file")
@@ -191,8 +202,8 @@ def load(path) -> Sweep:
     for i, s in enumerate(raw_slices):
         where = f"slice[{i}]"
         _check_keys(path, where, s, SLICE_KEYS)
-        sname = s.get("name", f"slice{i}")
-        if not isinstance(sname, str) or sname in names:
+        sname = _file_name(path, f"{where}.name", s.get("name", f"slice{i}"))
+        if sname in names:
             _fail(path, f"{where}.name", f"{sname!r}: a slice needs a unique name")
         names.add(sname)
         where = f"slice {sname!r}"
@@ -282,11 +293,18 @@ def point_key(resolved: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
+def _failure(rlg_point, what, r):
+    """rlg-point's refusal as it said it, or its exit status when it said nothing."""
+    err = r.stderr.strip()
+    status = f"exit status {r.returncode}" if r.returncode > 0 else f"killed by signal {-r.returncode}"
+    return err if err else f"{rlg_point} {what} failed ({status}) and said nothing on stderr"
+
+
 def _resolve(rlg_point: str, points: list[dict], what: str, describe) -> list[dict]:
     text = "".join(json.dumps(p) + "\n" for p in points)
     r = subprocess.run([rlg_point, "--resolve", "-"], input=text, capture_output=True, text=True)
     if r.returncode != 0:
-        msg = r.stderr.strip()
+        msg = _failure(rlg_point, "--resolve", r)
         # "rlg-point: invalid point: <stdin>:N: field: reason" -> name the sweep point.
         m = re.match(r"rlg-point: invalid point: <stdin>:(\d+): (.*)", msg, re.S)
         if m and 1 <= int(m.group(1)) <= len(points):
@@ -302,7 +320,7 @@ def base_document(rlg_point: str, base: str) -> dict:
     """The base scenario, every field filled in (rlg-point --show-scenario)."""
     r = subprocess.run([rlg_point, "--show-scenario", base], capture_output=True, text=True)
     if r.returncode != 0:
-        raise SweepError(f"base = {base!r}: {r.stderr.strip()}")
+        raise SweepError(f"base = {base!r}: {_failure(rlg_point, '--show-scenario', r)}")
     return json.loads(r.stdout)
 
 
