@@ -92,7 +92,9 @@ set_tests_properties(progress.rlg_sim_log_lines progress.rlg_run_log_lines progr
 # Issue 12's probes (no silent loss): every output checked and whole, every
 # refusal leaving an existing output as it was, numbers range-checked before
 # narrowing, readers that refuse what is cut short or out of order, and
-# SIGINT / SIGTERM sent to each long-running program. Standard-library Python.
+# SIGINT / SIGTERM sent to each long-running program; issue 22's: the same
+# whatever the descriptors, pipes, paths and signals. Standard-library Python
+# (rlg-sweep's probes with RLG_PYTHON).
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   set(_probes ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/probes.py $<TARGET_FILE_DIR:rlg-run> ${out}/probes
@@ -108,7 +110,14 @@ if(Python3_Interpreter_FOUND)
                 sidecar_bits_and_types capture_is_a_folder calibration_q40_never_wraps calibration_fields_must_agree
                 calib_refuses_a_non_finite_result records_cut_in_the_last_field records_sequence_must_be_whole_and_rising
                 records_time_must_increase allan_never_joins_across_flagged_records canlog_skips_and_reports_malformed_lines
-                canlog_reports_swapped_records_as_out_of_order)
+                canlog_reports_swapped_records_as_out_of_order
+                # issue 22 (probes_fds_paths_signals.py): file descriptors, pipes, paths and signals
+                sweep_table_reader_exits_cleanly signals_repeated_rlg_run signals_repeated_rlg_sim
+                signals_repeated_rlg_calib signals_repeated_rlg_allan signals_repeated_rlg_canlog
+                signals_repeated_rlg_paper signals_repeated_rlg_sweep outputs_never_replace_inputs
+                closed_standard_streams failing_messages_change_nothing pipeline_under_ctrl_c
+                killed_runs_leftovers_are_named canlog_conflicting_duplicates command_line_refusals_exit_2
+                sweep_options_and_outputs smaller_items)
     add_test(NAME robust.${probe} COMMAND ${_probes} ${probe})
     set_tests_properties(robust.${probe} PROPERTIES FIXTURES_REQUIRED "capture;robust" TIMEOUT 600
                          PASS_REGULAR_EXPRESSION "${probe}: ok"

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""The probes of issue 12 (no silent loss in the host tools), each a test
-that fails on the behaviour the issue found: the programs run as a user runs
-them, and what they print, their exit codes and the files they leave are
-checked.
+"""The probes of issue 12 (no silent loss in the host tools) and, in
+probes_fds_paths_signals.py, of issue 22 (nor whatever the file descriptors,
+pipes, paths and signals): each a test that fails on the behaviour its issue
+found: the programs run as a user runs them, and what they print, their exit
+codes and the files they leave are checked.
 
     probes.py BIN_DIR WORK_DIR CAPTURE_DIR fixture     # records, logs and captures the probes share
     probes.py BIN_DIR WORK_DIR CAPTURE_DIR PROBE        # one probe (ctest: robust.PROBE)
@@ -21,6 +22,7 @@ import sys
 
 BIN = WORK = CAPTURE = None
 PROBES = {}
+sys.modules.setdefault("probes", sys.modules[__name__])  # the other probe module registers here, run as a script
 
 
 def probe(fn):
@@ -318,8 +320,7 @@ def run_options_never_wrap():
         d = fresh("wrap")
         out = guarded(d)
         rc, o, err = run("rlg-run", "--capture", cap, *args, "-o", out, "-q")
-        check(rc != 0, f"{args}: accepted")
-        check(rc == 2 or msg.startswith("--"), f"{args}: exit code {rc}")  # CLI11's own refusals have their codes
+        check(rc == 2, f"{args}: exit code {rc}, expected 2")  # CLI11's own refusals included
         has(err, msg, " ".join(args))
         untouched(out)
 
@@ -625,12 +626,15 @@ def canlog_reports_swapped_records_as_out_of_order():
     run("rlg-calib", w("swapped_bus.csv"), "--min-span", "1", "-o", w("swapped_cal.json"), expect=0)
 
 
+import probes_fds_paths_signals  # noqa: E402,F401  (issue 22's probes)
+
+
 def main():
     global BIN, WORK, CAPTURE
     if len(sys.argv) != 5:
         sys.exit(__doc__)
     BIN, WORK, CAPTURE, name = sys.argv[1:5]
-    WORK, CAPTURE = os.path.abspath(WORK), os.path.abspath(CAPTURE)
+    BIN, WORK, CAPTURE = os.path.abspath(BIN), os.path.abspath(WORK), os.path.abspath(CAPTURE)
     if name == "--list":
         print(";".join(k for k in PROBES if k != "fixture"))
         return

@@ -167,6 +167,16 @@ rlg_add_vm_test(NAME vm_smoke PAYLOAD ${CMAKE_CURRENT_SOURCE_DIR}/smoke.sh
                 FILES ${_smoke}/capture
                 TIMEOUT 240 FIXTURES_REQUIRED vm_smoke_capture)
 
+# The guest holds what it carries (issue 22): 180 MB of input, more than the debug preset's binaries make,
+# unpacked whole and its sha256 checked in the guest (run-vm.sh sizes the guest's memory for the initramfs;
+# at the 512 MB of before the payload fails: the file is not there).
+set(_big ${CMAKE_CURRENT_BINARY_DIR}/large_initramfs/big)
+add_test(NAME robust.vm_large_initramfs_input
+         COMMAND sh -c "mkdir -p ${_big} && head -c 188743680 /dev/urandom > ${_big}/big.bin && cd ${_big} && sha256sum big.bin > big.sha256")
+set_tests_properties(robust.vm_large_initramfs_input PROPERTIES FIXTURES_SETUP vm_large_initramfs LABELS vm)
+rlg_add_vm_test(NAME robust.vm_guest_holds_a_large_initramfs PAYLOAD ${CMAKE_CURRENT_SOURCE_DIR}/large-initramfs.sh
+                FILES ${_big} TIMEOUT 240 FIXTURES_REQUIRED vm_large_initramfs)
+
 # The harness itself: a failing payload's status, files and console come out.
 add_test(NAME vm_harness COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-harness.sh ${_vm_cache}
          ${CMAKE_CURRENT_BINARY_DIR}/harness)
