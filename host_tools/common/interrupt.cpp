@@ -29,7 +29,12 @@ extern "C" void on_interrupt(int sig) {
 void install_interrupt_handlers(SyscallsAfterSignal mode) {
   struct sigaction sa {};
   sa.sa_handler = on_interrupt;
+  // Neither interrupts the other's handler: the kernel sets up every pending
+  // signal at once, the last set up running first, so SIGINT + SIGTERM would
+  // otherwise record SIGTERM as the first.
   sigemptyset(&sa.sa_mask);
+  sigaddset(&sa.sa_mask, SIGINT);
+  sigaddset(&sa.sa_mask, SIGTERM);
   // No SA_RESETHAND: a second signal must not take the default action in the
   // middle of the writes the first one asked for.
   sa.sa_flags = mode == SyscallsAfterSignal::Restart ? SA_RESTART : 0;

@@ -58,7 +58,7 @@ def main(out_dir):
             target = write_whole(out / name, lambda p: fig.savefig(p, dpi=110, format="png"), "rlg_plots.py")
         finally:
             plt.close(fig)
-        write_data(f"{target}\n")
+        write_data(f"{target}\n", "rlg_plots.py")
 
     fig, ax = plt.subplots(figsize=(8, 3.2))
     ax.plot(t, x * arcsec, lw=0.8)

@@ -37,11 +37,11 @@ def message(text):
         pass
 
 
-def write_data(text):
-    """`text` to stdout; on failure says so on stderr and returns False."""
+def write_data(text, program):
+    """`text` to stdout; on failure `program` says so on stderr and it returns False."""
     try:
         _write_all(1, text.encode())
         return True
     except OSError as e:
-        message(f"stdout: the output could not be written: {e.strerror}")
+        message(f"{program}: stdout: the output could not be written: {e.strerror}")
         return False

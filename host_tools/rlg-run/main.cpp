@@ -160,7 +160,7 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
   }
   if (end.stopped && rlg::host::interrupted()) {
     rlg::host::message(stderr, "rlg-run: interrupted by {} after {} sample pairs ({:.3f} s of samples{}): keeping the {} records "
-               "made\n", rlg::host::interrupt_name(), done, static_cast<double>(done) / out.fs,
+               "made\n", rlg::host::interrupt_text(), done, static_cast<double>(done) / out.fs,
                total > 0 ? fmt::format(", {:.1f} % of the input", 100.0 * static_cast<double>(done) / static_cast<double>(total))
                          : std::string(),
                out.records->count());

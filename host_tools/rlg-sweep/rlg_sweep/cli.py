@@ -216,7 +216,7 @@ def main(argv=None, closed_streams=()):
     if a.dry_run:
         listing = "".join(f"{p.key}  {'/'.join(p.slices)}: {_coord_text(p)}, seed {p.point['seed']}"
                           f"{'  (done)' if p.key in results else ''}\n" for p in points)
-        return 0 if write_data(listing) else 1
+        return 0 if write_data(listing, "rlg-sweep") else 1
     failed = []
     if pending and not a.plot_only:
         from .executors import ExecutorOptions, client_for
