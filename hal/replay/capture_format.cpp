@@ -284,9 +284,9 @@ CaptureInfo open_capture(const std::filesystem::path& file, const CaptureHints& 
   if (is_stream_path(file)) {
     // Its first bytes would be gone once read, and a WAV's or .npy's header is
     // read by position (std::filesystem::file_size says "Operation not supported").
-    throw CaptureError(fmt::format("{}: a stream (pipe, FIFO or device), not a capture file: --capture reads a sidecar, "
-                                   "a WAV or a .npy from a file; stream raw int16 samples with --raw {} (for a WAV, "
-                                   "without its header: sox FILE.wav -t raw -)", file.string(),
+    throw CaptureError(fmt::format("{}: a stream (pipe, FIFO or device), not a capture file: --capture reads a "
+                                   "sidecar, a WAV or a .npy from a file; stream raw int16 samples with --raw {} (for "
+                                   "a WAV, without its header: sox FILE.wav -t raw -)", file.string(),
                                    file == "-" ? "-" : file.string()));
   }
   char magic[6] = {};

@@ -67,7 +67,8 @@ int interrupted_exit(std::string_view program, std::string_view output, bool wri
   if (written) {
     message(stderr, "{}: interrupted by {} while it wrote {}: written whole\n", program, interrupt_text(), output);
   } else {
-    message(stderr, "{}: interrupted by {} before {} was written: nothing written\n", program, interrupt_text(), output);
+    message(stderr, "{}: interrupted by {} before {} was written: nothing written\n", program, interrupt_text(),
+            output);
   }
   return kInterruptedExit;
 }

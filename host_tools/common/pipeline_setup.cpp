@@ -119,13 +119,14 @@ fw::PipelineConfig pipeline_config(const FirmwareSettings& s) {
         if (lo == 0) lo = width;
         hi = width;
       }
-      throw SettingsError("window_half_width", fmt::format("window half width: {} samples{} does not fit: it needs 16 fit "
-                                      "points a side and at most a quarter of the dither half cycle ({:.0f} samples); {}",
-                                      w, s.window_half_width != 0 ? "" : " (+-45 deg of dither phase less 8 us at this sample rate)",
-                                      s.sample_rate_hz / (2 * s.dither_frequency_hz),
-                                      lo == 0 ? std::string("no width fits at this sample rate and dither frequency")
-                                              : fmt::format("{} to {} samples at {} Hz and {} Hz", lo, hi,
-                                                            s.sample_rate_hz, s.dither_frequency_hz)));
+      const char* which = s.window_half_width != 0 ? "" : " (+-45 deg of dither phase less 8 us at this sample rate)";
+      const std::string fits = lo == 0 ? std::string("no width fits at this sample rate and dither frequency")
+                                       : fmt::format("{} to {} samples at {} Hz and {} Hz", lo, hi, s.sample_rate_hz,
+                                                     s.dither_frequency_hz);
+      throw SettingsError("window_half_width",
+                          fmt::format("window half width: {} samples{} does not fit: it needs 16 fit points a side and "
+                                      "at most a quarter of the dither half cycle ({:.0f} samples); {}", w, which,
+                                      s.sample_rate_hz / (2 * s.dither_frequency_hz), fits));
     }
     case fw::Status::BoxcarOutOfRange:
       throw SettingsError("boxcar", fmt::format("boxcar: {} turnarounds are longer than an output period", s.boxcar));

@@ -23,6 +23,8 @@
 #include "run_files.hpp"
 #include "standard_streams.hpp"
 
+using rlg::host::message;
+
 int main(int argc, char** argv) {
   rlg::host::guard_standard_streams();
   CLI::App app{"Overlapping Allan deviation of the gyro's records (X, and G = X - a Y - b Z with a calibration), in deg/h, "
@@ -62,7 +64,7 @@ int main(int argc, char** argv) {
     rlg::host::check_run_files(inputs, {{"--out", out}});
     if (!sidecar.empty()) arcsec_per_count = rlg::host::arcsec_per_count_from_capture(sidecar);
     if (!(arcsec_per_count > 0)) {
-      rlg::host::message(stderr, "rlg-allan: give --arcsec-per-count or --capture (the scale factor)\n");
+      message(stderr, "rlg-allan: give --arcsec-per-count or --capture (the scale factor)\n");
       return 2;
     }
     const rlg::host::RecordsFile rf = rlg::host::read_records(records_file);
@@ -70,7 +72,7 @@ int main(int argc, char** argv) {
     const bool with_g = !calibration.empty();
     if (with_g) {
       const rlg::host::CalibrationFileValues cal = rlg::host::read_calibration_file(calibration, rf.sample_rate_hz);
-      if (!cal.warning.empty()) rlg::host::message(stderr, "rlg-allan: warning: {}\n", cal.warning);
+      if (!cal.warning.empty()) message(stderr, "rlg-allan: warning: {}\n", cal.warning);
       a = cal.a;
       b = cal.b;
     }
@@ -103,7 +105,7 @@ int main(int argc, char** argv) {
     if (flagged > 0 && refuse_flagged) {
       for (const auto& r : rf.records) {
         if (r.status != 0) {
-          rlg::host::message(stderr, "rlg-allan: {}: record {} has status 0x{:04x} ({}); {} flagged records in {} runs "
+          message(stderr, "rlg-allan: {}: record {} has status 0x{:04x} ({}); {} flagged records in {} runs "
                      "(--refuse-flagged; without it the longest unflagged run is analysed)\n", records_file, r.sequence,
                      r.status, rlg::host::status_names(r.status), flagged, flagged_runs);
           return 2;
@@ -114,7 +116,7 @@ int main(int argc, char** argv) {
     if (flagged > 0 && best_n > 0) {
       const auto& f = rf.records[best_first];
       const auto& l = rf.records[best_first + best_n - 1];
-      rlg::host::message(stdout, "rlg-allan: {} flagged records in {} runs; analysing the longest unflagged run, records {}..{} "
+      message(stdout, "rlg-allan: {} flagged records in {} runs; analysing the longest unflagged run, records {}..{} "
                  "(t_end {:.3f} to {:.3f} s, {} records); {} records left out ({} flagged, {} unflagged outside the run)\n",
                  flagged, flagged_runs, f.sequence, l.sequence, f.t_end_s, l.t_end_s, best_n, left_out, flagged,
                  left_out - flagged);
@@ -128,7 +130,7 @@ int main(int argc, char** argv) {
       g.push_back(recorded_g ? r.g_counts : r.x_counts - a * r.y_samples - b * r.z_samples);
     }
     if (!(tau0 > 0) || x.size() < 5) {
-      rlg::host::message(stderr, "rlg-allan: {} usable records{}: too few for an Allan deviation\n", x.size(),
+      message(stderr, "rlg-allan: {} usable records{}: too few for an Allan deviation\n", x.size(),
                  flagged > 0 ? fmt::format(" in the longest unflagged run ({} flagged records in {} runs)", flagged,
                                            flagged_runs)
                              : std::string());
@@ -150,21 +152,21 @@ int main(int argc, char** argv) {
       const auto fit = rlg::host::fit_noise_terms(ad, y.size(), fit_opt);
       const auto line = rlg::host::slope_line_arw(ad);
       const auto bi = rlg::host::bias_instability(ad);
-      rlg::host::message(stdout, "\n{}: overlapping Allan deviation (deg/h), 68 % confidence\n  {:>10} {:>12} {:>12} {:>12} {:>8}\n", name,
+      message(stdout, "\n{}: overlapping Allan deviation (deg/h), 68 % confidence\n  {:>10} {:>12} {:>12} {:>12} {:>8}\n", name,
                  "tau (s)", "adev", "low", "high", "edf");
       nlohmann::json pts = nlohmann::json::array();
       for (const auto& p : ad) {
-        rlg::host::message(stdout, "  {:10.1f} {:12.4e} {:12.4e} {:12.4e} {:8.1f}\n", p.tau_s, p.adev, p.lo, p.hi, p.edf);
+        message(stdout, "  {:10.1f} {:12.4e} {:12.4e} {:12.4e} {:8.1f}\n", p.tau_s, p.adev, p.lo, p.hi, p.edf);
         pts.push_back({{"tau_s", p.tau_s}, {"adev_deg_h", p.adev}, {"lo", p.lo}, {"hi", p.hi}, {"edf", p.edf}});
       }
       nlohmann::json r = {{"adev", pts}};
       if (fit) {
         using namespace rlg::host;
-        rlg::host::message(stdout, "  IEEE 952 fit of the five terms over tau {:g} to {:g} s ({} points, chi2 {:.1f}):\n", fit->tau_min_s,
+        message(stdout, "  IEEE 952 fit of the five terms over tau {:g} to {:g} s ({} points, chi2 {:.1f}):\n", fit->tau_min_s,
                    fit->tau_max_s, fit->points, fit->chi2);
-        for (std::size_t k = 0; k < kNoiseTerms; ++k) rlg::host::message(stdout, "    {:<30} {}\n", kTermName[k], term_text(*fit, k));
+        for (std::size_t k = 0; k < kNoiseTerms; ++k) message(stdout, "    {:<30} {}\n", kTermName[k], term_text(*fit, k));
         const auto& n = fit->terms[kAngleRandomWalk];
-        rlg::host::message(stdout, "  angle random walk {:.3e} deg/sqrt(h) (+- {:.1e}, IEEE 952 fit{}); angle noise {:.3f} arcsec\n", n.value,
+        message(stdout, "  angle random walk {:.3e} deg/sqrt(h) (+- {:.1e}, IEEE 952 fit{}); angle noise {:.3f} arcsec\n", n.value,
                    n.sd, n.resolved ? "" : ", not resolved", fit->terms[kQuantization].value);
         // The headline ARW is the fit's; the slope-line reading stays beside it.
         r["arw_deg_rt_h"] = n.value;
@@ -174,24 +176,24 @@ int main(int argc, char** argv) {
         r["angle_noise_arcsec"] = fit->terms[kQuantization].value;
         r["ieee952_fit"] = noise_fit_json(*fit);
       } else {
-        rlg::host::message(stdout, "  too few points for the IEEE 952 fit\n");
+        message(stdout, "  too few points for the IEEE 952 fit\n");
       }
       if (line) {
-        rlg::host::message(stdout, "  -1/2 slope line (reading of the plot): {:.3e} deg/sqrt(h) ({:.3e} to {:.3e}), tau {:.0f} to {:.0f} s ({} points)\n",
+        message(stdout, "  -1/2 slope line (reading of the plot): {:.3e} deg/sqrt(h) ({:.3e} to {:.3e}), tau {:.0f} to {:.0f} s ({} points)\n",
                    line->arw, line->arw_lo, line->arw_hi, line->tau_min_s, line->tau_max_s, line->points);
         r["arw_slope_line_deg_rt_h"] = line->arw;
         r["arw_slope_line_interval"] = {line->arw_lo, line->arw_hi};
         r["arw_slope_line_tau_range_s"] = {line->tau_min_s, line->tau_max_s};
       } else {
-        rlg::host::message(stdout, "  no -1/2 slope region over tau >= 1 s: no slope-line reading\n");
+        message(stdout, "  no -1/2 slope region over tau >= 1 s: no slope-line reading\n");
       }
       if (bi) {
-        rlg::host::message(stdout, "  bias instability {:.3e} deg/h (curve minimum / 0.664)\n", *bi);
+        message(stdout, "  bias instability {:.3e} deg/h (curve minimum / 0.664)\n", *bi);
         r["bias_instability_deg_h"] = *bi;
       }
       if (const auto q = rlg::host::quantization_noise(ad)) {
         // deg/h x s = arcsec
-        rlg::host::message(stdout, "  quantization noise {:.3e} arcsec (slope -1 region)\n", *q);
+        message(stdout, "  quantization noise {:.3e} arcsec (slope -1 region)\n", *q);
         r["quantization_arcsec"] = *q;
       }
       j[name] = r;
@@ -202,19 +204,19 @@ int main(int argc, char** argv) {
     rlg::host::OutputFile file(out);  // whole or not at all; every write checked
     file.write(j.dump(2) + "\n");
     file.commit();
-    rlg::host::message(stdout, "\nrlg-allan: wrote {}\n", out);
+    message(stdout, "\nrlg-allan: wrote {}\n", out);
     if (rlg::host::interrupted()) return rlg::host::interrupted_exit("rlg-allan", out, true);
   } catch (const rlg::host::UsageError& e) {
-    rlg::host::message(stderr, "rlg-allan: {}\n", e.what());
+    message(stderr, "rlg-allan: {}\n", e.what());
     return rlg::host::kUsageExit;
   } catch (const rlg::host::RecordsError& e) {
-    rlg::host::message(stderr, "rlg-allan: bad records: {}\n", e.what());
+    message(stderr, "rlg-allan: bad records: {}\n", e.what());
     return 2;
   } catch (const rlg::host::CalibrationError& e) {
-    rlg::host::message(stderr, "rlg-allan: bad calibration: {}\n", e.what());
+    message(stderr, "rlg-allan: bad calibration: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    rlg::host::message(stderr, "rlg-allan: {}\n", e.what());
+    message(stderr, "rlg-allan: {}\n", e.what());
     return 1;
   }
   return 0;

@@ -16,6 +16,8 @@
 #include "run_files.hpp"
 #include "standard_streams.hpp"
 
+using rlg::host::message;
+
 int main(int argc, char** argv) {
   rlg::host::guard_standard_streams();
   CLI::App app{"Calibrate the lock-in compensation: covariance regression of X on Y and Z (paper eqs. 7-8), giving a, b, "
@@ -43,12 +45,12 @@ int main(int argc, char** argv) {
     if (rf.gaps > 0 || rf.restarts > 0) {
       // The regression needs no unbroken series: records lost on a CAN bus
       // (rlg-canlog) or a reset of the gyro only shorten the calibration.
-      rlg::host::message(stdout, "rlg-calib: {} records missing in {} gaps, {} restarts of the sequence: calibrating on the {} present\n",
+      message(stdout, "rlg-calib: {} records missing in {} gaps, {} restarts of the sequence: calibrating on the {} present\n",
                  rf.missing_records, rf.gaps, rf.restarts, rf.records.size());
     }
     rlg::host::CalibrationOptions opt;
     if (fs > 0 && rf.sample_rate_hz && std::fabs(*rf.sample_rate_hz - fs) > 1e-9 * fs) {
-      rlg::host::message(stderr, "rlg-calib: --fs {} Hz, but {} says its records were made at {} Hz (a and b are per sample: "
+      message(stderr, "rlg-calib: --fs {} Hz, but {} says its records were made at {} Hz (a and b are per sample: "
                  "give the rate of the records, or leave --fs out)\n", fs, records_file, *rf.sample_rate_hz);
       return 2;
     }
@@ -75,24 +77,24 @@ int main(int argc, char** argv) {
     rlg::host::OutputFile file(out);  // whole or not at all; every write checked
     file.write(j.dump(2) + "\n");
     file.commit();
-    rlg::host::message(stdout, "rlg-calib: {} records over {:.0f} s ({} flagged left out)\n", c.records_used, c.span_s, c.records_excluded);
-    rlg::host::message(stdout, "  a = {:.6e} +- {:.1e}, b = {:.6e} +- {:.1e} counts per sample unit\n", c.a, c.a_se, c.b, c.b_se);
-    rlg::host::message(stdout, "  lock-in {} ({:.3f} rad/s of beat), offset angle {:.3f} deg; a Y + b Z explains {:.2f} % of var(X)\n",
+    message(stdout, "rlg-calib: {} records over {:.0f} s ({} flagged left out)\n", c.records_used, c.span_s, c.records_excluded);
+    message(stdout, "  a = {:.6e} +- {:.1e}, b = {:.6e} +- {:.1e} counts per sample unit\n", c.a, c.a_se, c.b, c.b_se);
+    message(stdout, "  lock-in {} ({:.3f} rad/s of beat), offset angle {:.3f} deg; a Y + b Z explains {:.2f} % of var(X)\n",
                c.lockin_deg_per_h ? fmt::format("{:.3f} deg/h", *c.lockin_deg_per_h) : std::string("(give --arcsec-per-count for deg/h)"),
                c.lockin_beat_rad_per_s, c.offset_angle_deg, 100.0 * c.explained_fraction);
-    rlg::host::message(stdout, "  wrote {}\n", out);
+    message(stdout, "  wrote {}\n", out);
     if (rlg::host::interrupted()) return rlg::host::interrupted_exit("rlg-calib", out, true);
   } catch (const rlg::host::UsageError& e) {
-    rlg::host::message(stderr, "rlg-calib: {}\n", e.what());
+    message(stderr, "rlg-calib: {}\n", e.what());
     return rlg::host::kUsageExit;
   } catch (const rlg::host::RecordsError& e) {
-    rlg::host::message(stderr, "rlg-calib: bad records: {}\n", e.what());
+    message(stderr, "rlg-calib: bad records: {}\n", e.what());
     return 2;
   } catch (const rlg::host::CalibrationError& e) {
-    rlg::host::message(stderr, "rlg-calib: cannot calibrate: {}\n", e.what());
+    message(stderr, "rlg-calib: cannot calibrate: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    rlg::host::message(stderr, "rlg-calib: {}\n", e.what());
+    message(stderr, "rlg-calib: {}\n", e.what());
     return 1;
   }
   return 0;

@@ -22,8 +22,8 @@ bool same_record(const fw::OutputRecord& a, const fw::OutputRecord& b) {
 /// A classic record frame the assembler takes (a standard data frame on the
 /// record ids, 8 bytes, good CRC).
 bool classic_record_frame(const can::Frame& f) {
-  return f.id >= can::kIdG && f.id <= can::kIdRecordTime && (f.flags & (can::kFlagEff | can::kFlagRtr | can::kFlagFd)) == 0 &&
-         f.len == 8 && can::crc_ok(f);
+  return f.id >= can::kIdG && f.id <= can::kIdRecordTime &&
+         (f.flags & (can::kFlagEff | can::kFlagRtr | can::kFlagFd)) == 0 && f.len == 8 && can::crc_ok(f);
 }
 
 }  // namespace

@@ -34,6 +34,8 @@
 #include "run_files.hpp"
 #include "standard_streams.hpp"
 
+using rlg::host::message;
+
 namespace {
 
 namespace can = rlg::fw::can;
@@ -135,15 +137,15 @@ int main(int argc, char** argv) {
   const bool any_command = reset || stop_cal || o_set->count() > 0 || o_comp->count() > 0 || o_start->count() > 0 || query;
   const bool live = !iface.empty();
   if (!(fs > 0) || fs > 1e10) {
-    rlg::host::message(stderr, "rlg-canlog: --sample-rate must be a positive number of Hz (got {})\n", fs);
+    message(stderr, "rlg-canlog: --sample-rate must be a positive number of Hz (got {})\n", fs);
     return 2;
   }
   if (!(ack_timeout > 0) || ack_timeout > 600) {
-    rlg::host::message(stderr, "rlg-canlog: --ack-timeout must be in (0, 600] s\n");
+    message(stderr, "rlg-canlog: --ack-timeout must be in (0, 600] s\n");
     return 2;
   }
   if (!live && any_command) {
-    rlg::host::message(stderr, "rlg-canlog: commands need a live interface (-i): a log file cannot answer them\n");
+    message(stderr, "rlg-canlog: commands need a live interface (-i): a log file cannot answer them\n");
     return 2;
   }
   std::uint16_t sub_records = 0;
@@ -151,7 +153,7 @@ int main(int argc, char** argv) {
   if (o_start->count() > 0) {
     std::string why;
     if (!parse_window(start_cal, sub_records, sub_windows, why)) {
-      rlg::host::message(stderr, "rlg-canlog: --start-calibration: {}\n", why);
+      message(stderr, "rlg-canlog: --start-calibration: {}\n", why);
       return 2;
     }
   }
@@ -161,13 +163,13 @@ int main(int argc, char** argv) {
       // The gyro's sample rate is known here only when --sample-rate was given.
       const std::optional<double> gyro_fs = o_fs->count() > 0 ? std::optional<double>(fs) : std::nullopt;
       cal = rlg::host::read_calibration_file(set_cal, gyro_fs);
-      if (!cal->warning.empty()) rlg::host::message(stderr, "rlg-canlog: warning: {}\n", cal->warning);
+      if (!cal->warning.empty()) message(stderr, "rlg-canlog: warning: {}\n", cal->warning);
       if (!gyro_fs && cal->sample_rate_hz) {
-        rlg::host::message(stderr, "rlg-canlog: {} was made at {} Hz: make sure the gyro samples at that rate (give "
+        message(stderr, "rlg-canlog: {} was made at {} Hz: make sure the gyro samples at that rate (give "
                    "--sample-rate to have it checked)\n", set_cal, *cal->sample_rate_hz);
       }
     } catch (const rlg::host::CalibrationError& e) {
-      rlg::host::message(stderr, "rlg-canlog: bad calibration: {}\n", e.what());
+      message(stderr, "rlg-canlog: bad calibration: {}\n", e.what());
       return 2;
     }
   }
@@ -186,7 +188,7 @@ int main(int argc, char** argv) {
     if (!summary_out.empty()) outputs.push_back({"--summary", summary_out});
     rlg::host::check_run_files(inputs, outputs);
   } catch (const rlg::host::UsageError& e) {
-    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+    message(stderr, "rlg-canlog: {}\n", e.what());
     return rlg::host::kUsageExit;
   }
 
@@ -200,10 +202,10 @@ int main(int argc, char** argv) {
       port = std::make_unique<rlg::canlog::LogBus>(log_file);
     }
   } catch (const rlg::canlog::PortError& e) {
-    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+    message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   } catch (const rlg::host::CandumpError& e) {
-    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+    message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   }
   const std::string source = live ? fmt::format("interface {}", iface) : fmt::format("candump log {}", log_file);
@@ -219,7 +221,7 @@ int main(int argc, char** argv) {
     }
     if (!candump_out.empty()) outs.candump = std::make_unique<rlg::host::OutputFile>(candump_out);
   } catch (const rlg::host::OutputError& e) {
-    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+    message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   }
   rlg::canlog::Decoder decoder(
@@ -248,7 +250,7 @@ int main(int argc, char** argv) {
       auto run = [&](const char* name, auto&& fn) {
         fn();
         commands_json.push_back({{"command", name}, {"result", "accepted"}});
-        if (!quiet) rlg::host::message(stdout, "rlg-canlog: {} accepted\n", name);
+        if (!quiet) message(stdout, "rlg-canlog: {} accepted\n", name);
       };
       try {
         if (reset) run("reset", [&] { client.reset(); });
@@ -262,16 +264,16 @@ int main(int argc, char** argv) {
           query_result = client.query_status();
           const auto& q = *query_result;
           commands_json.push_back({{"command", "query-status"}, {"result", "accepted"}});
-          rlg::host::message(stdout, "rlg-canlog: a = {:.9e}, b = {:.9e} counts per sample unit in force (a_q40 = {}, b_q40 = {})\n",
+          message(stdout, "rlg-canlog: a = {:.9e}, b = {:.9e} counts per sample unit in force (a_q40 = {}, b_q40 = {})\n",
                      static_cast<double>(q.a_q40) / 1099511627776.0, static_cast<double>(q.b_q40) / 1099511627776.0,
                      q.a_q40, q.b_q40);
-          rlg::host::message(stdout, "rlg-canlog: node flags: {}; transmit-queue drops {}, lost ADC blocks {}; last refusal: {}\n",
+          message(stdout, "rlg-canlog: node flags: {}; transmit-queue drops {}, lost ADC blocks {}; last refusal: {}\n",
                      rlg::canlog::node_flag_names(q.status.flags), q.status.can_drops, q.status.adc_lost_blocks,
                      q.status.last_refusal == 0 ? std::string("none")
                                                 : can::refusal_text(static_cast<can::Refusal>(q.status.last_refusal)));
         }
       } catch (const rlg::canlog::CommandError& e) {
-        rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+        message(stderr, "rlg-canlog: {}\n", e.what());
         commands_json.push_back({{"command", "failed"}, {"result", e.what()}});
         rc = 3;
       }
@@ -303,42 +305,43 @@ int main(int argc, char** argv) {
         if (live && !quiet && now - last_progress > std::chrono::seconds(1)) {
           last_progress = now;
           const auto& s = decoder.summary();
-          rlg::host::message(stderr, "\rrlg-canlog: {} {:.0f} s: {} records, {} gaps, {} CRC errors, {} incomplete ", iface,
+          message(stderr, "\rrlg-canlog: {} {:.0f} s: {} records, {} gaps, {} CRC errors, {} incomplete ", iface,
                      std::chrono::duration<double>(now - t0).count(), s.records, s.gaps,
                      s.crc_errors_records + s.crc_errors_other, s.incomplete);
         }
       }
-      if (live && !quiet) rlg::host::message(stderr, "\n");
+      if (live && !quiet) message(stderr, "\n");
     }
   } catch (const rlg::host::CandumpError& e) {
-    rlg::host::message(stderr, "rlg-canlog: cannot read the candump log: {}\n", e.what());
+    message(stderr, "rlg-canlog: cannot read the candump log: {}\n", e.what());
     return 1;
   } catch (const rlg::canlog::PortError& e) {
     // The interface failed under us: say so, and still report what came.
-    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+    message(stderr, "rlg-canlog: {}\n", e.what());
     rc = 1;
   } catch (const rlg::host::OutputError& e) {
-    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+    message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   }
   decoder.finish();
   try {
     outs.commit();
   } catch (const rlg::host::OutputError& e) {
-    rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+    message(stderr, "rlg-canlog: {}\n", e.what());
     return 1;
   }
   const auto& s = decoder.summary();
   const bool stopped = rlg::host::interrupted();
   if (stopped && rc == 0) rc = rlg::host::kInterruptedExit;
   if (logging) {
-    rlg::host::message(stdout, "rlg-canlog: {}: {} records{}{}\n", source, s.records,
+    message(stdout, "rlg-canlog: {}: {} records{}{}\n", source, s.records,
                        outs.csv ? fmt::format(" written to {}", out) : std::string(),
-                       stopped ? fmt::format(" (stopped by {}: every record complete by then)", rlg::host::interrupt_text())
+                       stopped ? fmt::format(" (stopped by {}: every record complete by then)",
+                                             rlg::host::interrupt_text())
                                : std::string());
     rlg::host::write_message(stdout, rlg::canlog::summary_text(s));
     if (live) {
-      rlg::host::message(stdout, "  socket: {} frames dropped by the kernel (reader too slow), interface down {} times\n",
+      message(stdout, "  socket: {} frames dropped by the kernel (reader too slow), interface down {} times\n",
                  port->receive_drops(), port->down_events());
     }
   }
@@ -365,7 +368,7 @@ int main(int argc, char** argv) {
       js.write(j.dump(2) + "\n");
       js.commit();
     } catch (const rlg::host::OutputError& e) {
-      rlg::host::message(stderr, "rlg-canlog: {}\n", e.what());
+      message(stderr, "rlg-canlog: {}\n", e.what());
       return 1;
     }
   }

@@ -18,6 +18,8 @@
 #include "run_files.hpp"
 #include "standard_streams.hpp"
 
+using rlg::host::message;
+
 int main(int argc, char** argv) {
   using namespace rlg::gyrod;
   rlg::host::guard_standard_streams();
@@ -135,7 +137,7 @@ int main(int argc, char** argv) {
                                             cfg.can_bitrate, cfg.can_fd ? fmt::format(", data {} bit/s", cfg.can_data_bitrate) : "",
                                             cfg.output_rate_hz);
   if (check_config) {
-    rlg::host::message(stdout, "{}\nbus load: {}\nlibgpiod: {} (v{} API)\n", to_json(cfg).dump(2), load_text,
+    message(stdout, "{}\nbus load: {}\nlibgpiod: {} (v{} API)\n", to_json(cfg).dump(2), load_text,
                        RLG_GPIOD_VERSION, RLG_GPIOD_API);
     return kExitOk;
   }

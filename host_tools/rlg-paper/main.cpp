@@ -46,6 +46,8 @@
 #include "rlg/sim/units.hpp"
 #include "rlg/hal/sim/adc_source.hpp"
 
+using rlg::host::message;
+
 namespace {
 
 struct Collected {
@@ -218,7 +220,9 @@ int main(int argc, char** argv) {
     } else {
       const auto info = rlg::hal::read_capture_info(capture);
       std::vector<rlg::host::RunFile> inputs = {{"--capture", capture}};
-      for (const auto& f : rlg::hal::capture_files(info)) inputs.push_back({fmt::format("the data of --capture {}", capture), f});
+      for (const auto& f : rlg::hal::capture_files(info)) {
+        inputs.push_back({fmt::format("the data of --capture {}", capture), f});
+      }
       check_files(inputs, out_dir);
       if (!(arcsec_per_count > 0)) arcsec_per_count = rlg::host::arcsec_per_count_from_capture(capture);
       col.fs = info.sample_rate_hz;
@@ -259,7 +263,7 @@ int main(int argc, char** argv) {
         std::error_code ec;
         std::filesystem::remove(dir / f, ec);
       }
-      rlg::host::message(stderr, "rlg-paper: interrupted by {} after {:.1f} s of gyro time: wrote {}/records.csv ({} "
+      message(stderr, "rlg-paper: interrupted by {} after {:.1f} s of gyro time: wrote {}/records.csv ({} "
                          "records) and report.json (interrupted; no analysis)\n", rlg::host::interrupt_text(), secs,
                          out_dir, col.records.size());
       return rlg::host::kInterruptedExit;
@@ -299,40 +303,40 @@ int main(int argc, char** argv) {
     const auto& arw_x = rx.arw;
     const auto& arw_g = rg.arw;
     // The table.
-    rlg::host::message(stdout, "\nThe paper's experiment ({:.0f} s of records; Fan et al. 2023 used 1 h of a real gyro)\n", cal.span_s);
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "", "this run", "paper");
+    message(stdout, "\nThe paper's experiment ({:.0f} s of records; Fan et al. 2023 used 1 h of a real gyro)\n", cal.span_s);
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "", "this run", "paper");
     auto cell = [](const std::optional<double>& v, const char* f) { return v ? fmt::format(fmt::runtime(f), *v) : std::string("-"); };
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "ARW before compensation, deg/rt h", cell(arw_x, "{:.3e}"), "1.53e-03");
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "ARW after compensation, deg/rt h", cell(arw_g, "{:.3e}"), "3.14e-04");
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "  before, -1/2 slope line", cell(rx.arw_line, "{:.3e}"), "-");
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "  after, -1/2 slope line", cell(rg.arw_line, "{:.3e}"), "-");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "ARW before compensation, deg/rt h", cell(arw_x, "{:.3e}"), "1.53e-03");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "ARW after compensation, deg/rt h", cell(arw_g, "{:.3e}"), "3.14e-04");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "  before, -1/2 slope line", cell(rx.arw_line, "{:.3e}"), "-");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "  after, -1/2 slope line", cell(rg.arw_line, "{:.3e}"), "-");
     if (rf.arw || rf.arw_line) {
-      rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "truth floor (input + intrinsic)", cell(rf.arw, "{:.3e}"), "-");
-      rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "  floor, -1/2 slope line", cell(rf.arw_line, "{:.3e}"), "-");
+      message(stdout, "  {:<34} {:>14} {:>14}\n", "truth floor (input + intrinsic)", cell(rf.arw, "{:.3e}"), "-");
+      message(stdout, "  {:<34} {:>14} {:>14}\n", "  floor, -1/2 slope line", cell(rf.arw_line, "{:.3e}"), "-");
       std::optional<double> over, over_line;
       if (rg.arw && rf.arw && *rf.arw > 0) over = *rg.arw / *rf.arw;
       if (rg.arw_line && floor_line_on_g && *floor_line_on_g > 0) over_line = *rg.arw_line / *floor_line_on_g;
-      rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "  floor, slope line on G's taus", cell(floor_line_on_g, "{:.3e}"), "-");
-      rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "after / floor (fit, slope line)",
+      message(stdout, "  {:<34} {:>14} {:>14}\n", "  floor, slope line on G's taus", cell(floor_line_on_g, "{:.3e}"), "-");
+      message(stdout, "  {:<34} {:>14} {:>14}\n", "after / floor (fit, slope line)",
                  fmt::format("{} {}", cell(over, "{:.3f}"), cell(over_line, "{:.3f}")), "-");
     }
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "angle noise before, arcsec", cell(rx.angle_noise_arcsec, "{:.4f}"), "-");
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "angle noise after, arcsec", cell(rg.angle_noise_arcsec, "{:.4f}"), "-");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "angle noise before, arcsec", cell(rx.angle_noise_arcsec, "{:.4f}"), "-");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "angle noise after, arcsec", cell(rg.angle_noise_arcsec, "{:.4f}"), "-");
     std::optional<double> ratio;
     if (arw_x && arw_g && *arw_g > 0) ratio = *arw_x / *arw_g;
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "ratio", cell(ratio, "{:.2f}"), "4.87");
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "lock-in estimated, deg/h", cell(cal.lockin_deg_per_h, "{:.2f}"), "109");
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "lock-in true, deg/h", cell(lockin_true, "{:.2f}"), "-");
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "offset angle estimated, deg", fmt::format("{:.2f}", cal.offset_angle_deg), "-");
-    rlg::host::message(stdout, "  {:<34} {:>14} {:>14}\n", "offset angle true, deg", cell(offset_true, "{:.2f}"), "-");
-    if (intrinsic && *intrinsic > 0) rlg::host::message(stdout, "  (intrinsic white rate noise of the simulated gyro: {:.2e} deg/rt h)\n", *intrinsic);
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "ratio", cell(ratio, "{:.2f}"), "4.87");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "lock-in estimated, deg/h", cell(cal.lockin_deg_per_h, "{:.2f}"), "109");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "lock-in true, deg/h", cell(lockin_true, "{:.2f}"), "-");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "offset angle estimated, deg", fmt::format("{:.2f}", cal.offset_angle_deg), "-");
+    message(stdout, "  {:<34} {:>14} {:>14}\n", "offset angle true, deg", cell(offset_true, "{:.2f}"), "-");
+    if (intrinsic && *intrinsic > 0) message(stdout, "  (intrinsic white rate noise of the simulated gyro: {:.2e} deg/rt h)\n", *intrinsic);
     if (rx.fit && rg.fit) {
-      rlg::host::message(stdout, "  ARW from the IEEE 952 fit of the five terms over tau {:.0f} to {:.0f} s (X), {:.0f} to {:.0f} s (G)\n",
+      message(stdout, "  ARW from the IEEE 952 fit of the five terms over tau {:.0f} to {:.0f} s (X), {:.0f} to {:.0f} s (G)\n",
                  rx.fit->tau_min_s, rx.fit->tau_max_s, rg.fit->tau_min_s, rg.fit->tau_max_s);
     }
-    if (rx.line) rlg::host::message(stdout, "  slope lines over tau {:.0f} to {:.0f} s (X), ", rx.line->tau_min_s, rx.line->tau_max_s);
-    if (rg.line) rlg::host::message(stdout, "{:.0f} to {:.0f} s (G)", rg.line->tau_min_s, rg.line->tau_max_s);
-    rlg::host::message(stdout, "\n");
+    if (rx.line) message(stdout, "  slope lines over tau {:.0f} to {:.0f} s (X), ", rx.line->tau_min_s, rx.line->tau_max_s);
+    if (rg.line) message(stdout, "{:.0f} to {:.0f} s (G)", rg.line->tau_min_s, rg.line->tau_max_s);
+    message(stdout, "\n");
     nlohmann::json rep = {{"records", col.records.size()}, {"span_s", cal.span_s}, {"arcsec_per_count", arcsec_per_count},
                           {"a", cal.a}, {"b", cal.b}, {"a_se", cal.a_se}, {"b_se", cal.b_se},
                           {"lockin_deg_h", cal.lockin_deg_per_h.value_or(0.0)}, {"offset_angle_deg", cal.offset_angle_deg},
@@ -367,36 +371,36 @@ int main(int argc, char** argv) {
       report.write(rep.dump(2) + "\n");
       report.commit();
     }
-    rlg::host::message(stdout, "rlg-paper: wrote {}/records.csv and report.json\n", out_dir);
+    message(stdout, "rlg-paper: wrote {}/records.csv and report.json\n", out_dir);
     // Plots (Figs. 2-5) with the project's Python environment, when it is there.
     if (!python.empty() && std::filesystem::exists(python)) {
       bool stopped = false;
       const int rc = run_plots(python, RLG_PLOTS_SCRIPT, out_dir, stopped);
       if (stopped || rlg::host::interrupted()) {
-        rlg::host::message(stderr, "rlg-paper: interrupted by {} while plotting: records.csv and report.json are whole, "
+        message(stderr, "rlg-paper: interrupted by {} while plotting: records.csv and report.json are whole, "
                            "the figures finished before it are in place\n", rlg::host::interrupt_text());
         return rlg::host::kInterruptedExit;
       }
       if (rc != 0) {
-        rlg::host::message(stderr, "rlg-paper: the plots failed ({} {} {}: {})\n", python, RLG_PLOTS_SCRIPT, out_dir,
+        message(stderr, "rlg-paper: the plots failed ({} {} {}: {})\n", python, RLG_PLOTS_SCRIPT, out_dir,
                    rc < 0 ? "could not be started" : fmt::format("exit status {}", rc));
         return 1;
       }
     } else {
-      rlg::host::message(stdout, "rlg-paper: no plots: {} not found (create it: /usr/bin/python3 -m venv build/venv && "
+      message(stdout, "rlg-paper: no plots: {} not found (create it: /usr/bin/python3 -m venv build/venv && "
                  "build/venv/bin/pip install -r host_tools/python/requirements.txt)\n", python);
     }
   } catch (const rlg::host::UsageError& e) {
-    rlg::host::message(stderr, "rlg-paper: {}\n", e.what());
+    message(stderr, "rlg-paper: {}\n", e.what());
     return rlg::host::kUsageExit;
   } catch (const rlg::sim::ScenarioError& e) {
-    rlg::host::message(stderr, "rlg-paper: invalid scenario: {}\n", e.what());
+    message(stderr, "rlg-paper: invalid scenario: {}\n", e.what());
     return 2;
   } catch (const rlg::hal::CaptureError& e) {
-    rlg::host::message(stderr, "rlg-paper: bad capture: {}\n", e.what());
+    message(stderr, "rlg-paper: bad capture: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    rlg::host::message(stderr, "rlg-paper: {}\n", e.what());
+    message(stderr, "rlg-paper: {}\n", e.what());
     return 1;
   }
   return 0;

@@ -37,6 +37,8 @@
 #include "rlg/sim/units.hpp"
 #include "rlg_point_version.hpp"
 
+using rlg::host::message;
+
 namespace {
 
 using nlohmann::json;
@@ -165,7 +167,7 @@ std::string read_all(const std::string& file) {
 /// checked, unlike its messages; false (said on stderr) when it failed.
 bool write_data(const std::string& text) {
   if (std::fwrite(text.data(), 1, text.size(), stdout) == text.size() && std::fflush(stdout) == 0) return true;
-  rlg::host::message(stderr, "rlg-point: stdout: {} could not be written: {}\n", text.size() > 200 ? "the row" : text,
+  message(stderr, "rlg-point: stdout: {} could not be written: {}\n", text.size() > 200 ? "the row" : text,
                      std::strerror(errno));
   return false;
 }
@@ -175,7 +177,7 @@ json opt(const std::optional<double>& v) { return v && std::isfinite(*v) ? json(
 json run_point(const Point& p, bool quiet) {
   using namespace rlg;
   const auto progress = [&](double f, double speed) {
-    rlg::host::message(stderr, "\rrlg-point: {:5.1f} %, {:.1f}x real time {}", 100.0 * f, speed, f >= 1.0 ? "\n" : "");
+    message(stderr, "\rrlg-point: {:5.1f} %, {:.1f}x real time {}", 100.0 * f, speed, f >= 1.0 ? "\n" : "");
   };
   const host::ExperimentRun run =
       host::run_experiment(p.scenario, p.pipeline, quiet ? host::Progress{} : host::Progress(progress));
@@ -287,7 +289,7 @@ int main(int argc, char** argv) {
                  "filled in, as a point's scenario document, and exit");
   if (const auto rc = rlg::host::parse_command_line(app, argc, argv)) return *rc;
   if (streams.stdout_closed) {
-    rlg::host::message(stderr, "rlg-point: stdout is closed (started with >&-): nowhere to write the result\n");
+    message(stderr, "rlg-point: stdout is closed (started with >&-): nowhere to write the result\n");
     return 2;
   }
   if (version) return write_data(fmt::format("{}\n", RLG_POINT_VERSION)) ? 0 : 1;
@@ -298,17 +300,17 @@ int main(int argc, char** argv) {
       const auto doc = rlg::sim::scenario_document(show, &base);
       text = rlg::sim::to_json(rlg::sim::parse_scenario(doc, base)).dump(2) + "\n";
     } catch (const std::exception& e) {
-      rlg::host::message(stderr, "rlg-point: invalid scenario: {}: {}\n", show, e.what());
+      message(stderr, "rlg-point: invalid scenario: {}: {}\n", show, e.what());
       return 2;
     }
     return write_data(text) ? 0 : 1;
   }
   if (input.empty()) {
-    rlg::host::message(stderr, "rlg-point: give a point file (or - for stdin)\n");
+    message(stderr, "rlg-point: give a point file (or - for stdin)\n");
     return 2;
   }
   if (input == "-" && streams.stdin_closed) {
-    rlg::host::message(stderr, "rlg-point: -: stdin is closed (started with <&-): there is no point to read\n");
+    message(stderr, "rlg-point: -: stdin is closed (started with <&-): there is no point to read\n");
     return 2;
   }
   const std::string source = input == "-" ? "<stdin>" : input;
@@ -316,7 +318,7 @@ int main(int argc, char** argv) {
   try {
     text = read_all(input);
   } catch (const std::exception& e) {
-    rlg::host::message(stderr, "rlg-point: {}\n", e.what());
+    message(stderr, "rlg-point: {}\n", e.what());
     return 2;
   }
   if (resolve) {
@@ -333,7 +335,7 @@ int main(int argc, char** argv) {
         out += resolved.dump() + "\n";
       }
     } catch (const PointError& e) {
-      rlg::host::message(stderr, "rlg-point: invalid point: {}:{}: {}\n", source, n, e.what());
+      message(stderr, "rlg-point: invalid point: {}:{}: {}\n", source, n, e.what());
       return 2;
     }
     return write_data(out) ? 0 : 1;
@@ -342,7 +344,7 @@ int main(int argc, char** argv) {
   try {
     p = parse_point(parse_text(text, source));
   } catch (const PointError& e) {
-    rlg::host::message(stderr, "rlg-point: invalid point: {}: {}\n", source, e.what());
+    message(stderr, "rlg-point: invalid point: {}: {}\n", source, e.what());
     return 2;
   }
   try {
@@ -350,7 +352,7 @@ int main(int argc, char** argv) {
     // full disk) must not look like success to rlg-sweep.
     return write_data(run_point(p, quiet).dump() + "\n") ? 0 : 1;
   } catch (const std::exception& e) {
-    rlg::host::message(stderr, "rlg-point: {}\n", e.what());
+    message(stderr, "rlg-point: {}\n", e.what());
     return 1;
   }
 }

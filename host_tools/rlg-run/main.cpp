@@ -29,6 +29,8 @@
 #include "rlg/hal/sim/adc_source.hpp"
 #include "rlg/sim/scenario.hpp"
 
+using rlg::host::message;
+
 namespace {
 
 /// Where the records and crossings go (the pipeline's sinks). The sinks are
@@ -100,7 +102,7 @@ int refuse_dither_frequency(const rlg::fw::PipelineState& st, double fs, double 
   // The sample rate the nominal dither implies, to 4 significant digits (the
   // measurement is good to ~1e-4).
   const double implied_fs = std::stod(fmt::format("{:.4g}", fs * dither_hz / measured_hz));
-  rlg::host::message(stderr,
+  message(stderr,
              "rlg-run: the dither measures {:.2f} Hz in this capture, more than 5 % from the nominal {:.2f} Hz: "
              "--fs or --dither-frequency is wrong. If the dither is {:.2f} Hz the capture was sampled at about "
              "{:.0f} Hz (--fs {:.0f}); if it was sampled at {:.0f} Hz the dither is about {:.2f} Hz "
@@ -115,12 +117,12 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
   auto st = std::make_unique<rlg::fw::PipelineState>();  // once, at start-up
   const rlg::fw::Status status = rlg::fw::pipeline_init(*st, cfg, rlg::fw::RecordSink{write_record, &out});
   if (status != rlg::fw::Status::Ok) {
-    rlg::host::message(stderr, "rlg-run: invalid firmware configuration: {}\n", rlg::fw::status_text(status));
+    message(stderr, "rlg-run: invalid firmware configuration: {}\n", rlg::fw::status_text(status));
     return 2;
   }
   if (out.crossings && rlg::fw::pipeline_attach_crossing_sink(*st, rlg::fw::CrossingSink{write_crossing, &out}) !=
                            rlg::fw::Status::Ok) {
-    rlg::host::message(stderr, "rlg-run: cannot attach the crossings output\n");
+    message(stderr, "rlg-run: cannot attach the crossings output\n");
     return 1;
   }
   std::vector<std::int16_t> buf(2 * rlg::fw::kMaxBlockSamples);
@@ -151,15 +153,15 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
   progress.finish();
   if (dither_off) return refuse_dither_frequency(*st, out.fs, dither_hz);
   if (!out.error.empty()) {
-    rlg::host::message(stderr, "rlg-run: {}\n", out.error);
+    message(stderr, "rlg-run: {}\n", out.error);
     return 1;
   }
   if (end.status != rlg::fw::Status::Ok) {
-    rlg::host::message(stderr, "rlg-run: the firmware refused a block: {}\n", rlg::fw::status_text(end.status));
+    message(stderr, "rlg-run: the firmware refused a block: {}\n", rlg::fw::status_text(end.status));
     return 1;
   }
   if (end.stopped && rlg::host::interrupted()) {
-    rlg::host::message(stderr, "rlg-run: interrupted by {} after {} sample pairs ({:.3f} s of samples{}): keeping the {} records "
+    message(stderr, "rlg-run: interrupted by {} after {} sample pairs ({:.3f} s of samples{}): keeping the {} records "
                "made\n", rlg::host::interrupt_text(), done, static_cast<double>(done) / out.fs,
                total > 0 ? fmt::format(", {:.1f} % of the input", 100.0 * static_cast<double>(done) / static_cast<double>(total))
                          : std::string(),
@@ -167,7 +169,7 @@ int run(Source& src, const rlg::fw::PipelineConfig& cfg, Outputs& out, bool quie
     return rlg::host::kInterruptedExit;
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  rlg::host::message(stdout, "rlg-run: {} sample pairs in {:.2f} s ({:.1f}x real time); {} crossings, {} records; flags seen: {}\n", done,
+  message(stdout, "rlg-run: {} sample pairs in {:.2f} s ({:.1f}x real time); {} crossings, {} records; flags seen: {}\n", done,
              wall, static_cast<double>(done) / out.fs / wall, st->acc.crossings, out.records->count(),
              rlg::host::status_names(out.status_seen));
   return 0;
@@ -255,7 +257,9 @@ int main(int argc, char** argv) {
                                                           : rlg::hal::describe_raw_capture(raw, fs, bits, full_scale);
       if (!capture.empty()) {
         inputs.push_back({"--capture", capture});
-        for (const auto& f : rlg::hal::capture_files(info)) inputs.push_back({fmt::format("the data of --capture {}", capture), f});
+        for (const auto& f : rlg::hal::capture_files(info)) {
+          inputs.push_back({fmt::format("the data of --capture {}", capture), f});
+        }
       } else {
         inputs.push_back({"--raw", raw == "-" ? std::filesystem::path("/dev/stdin") : std::filesystem::path(raw)});
       }
@@ -288,7 +292,7 @@ int main(int argc, char** argv) {
     if (!calibration.empty()) {
       settings.compensation = rlg::host::read_calibration_file(calibration, fs);  // its sample rate must be this run's
       if (!settings.compensation->warning.empty()) {
-        rlg::host::message(stderr, "rlg-run: warning: {}\n", settings.compensation->warning);
+        message(stderr, "rlg-run: warning: {}\n", settings.compensation->warning);
       }
     }
     const rlg::fw::PipelineConfig cfg = rlg::host::pipeline_config(settings);
@@ -321,24 +325,24 @@ int main(int argc, char** argv) {
                               : run(*replay, cfg, outs, quiet, what, user_rates, dither_hz);
     if (rc != 0 && rc != rlg::host::kInterruptedExit) return rc;
     if (stream && rc == 0) {
-      rlg::host::message(stderr, "rlg-run: {}\n", stream->end_report(outs.last_end_sample, outs.records->count()));
+      message(stderr, "rlg-run: {}\n", stream->end_report(outs.last_end_sample, outs.records->count()));
     }
     outs.records->commit();
     if (outs.crossings) outs.crossings->commit();
     if (outs.candump) outs.candump->commit();
-    rlg::host::message(stdout, "rlg-run: wrote {}{}{}{}\n", out, crossings_out.empty() ? "" : " and " + crossings_out,
+    message(stdout, "rlg-run: wrote {}{}{}{}\n", out, crossings_out.empty() ? "" : " and " + crossings_out,
                        candump_out.empty() ? "" : " and " + candump_out,
                        rc == 0 ? "" : fmt::format(" ({} records, up to the {})", outs.records->count(),
                                                   rlg::host::interrupt_name()));
     return rc;
   } catch (const rlg::host::UsageError& e) {
-    rlg::host::message(stderr, "rlg-run: {}\n", e.what());
+    message(stderr, "rlg-run: {}\n", e.what());
     return rlg::host::kUsageExit;
   } catch (const rlg::hal::CaptureError& e) {
-    rlg::host::message(stderr, "rlg-run: bad capture: {}\n", e.what());
+    message(stderr, "rlg-run: bad capture: {}\n", e.what());
     return 2;
   } catch (const rlg::host::CalibrationError& e) {
-    rlg::host::message(stderr, "rlg-run: bad calibration: {}\n", e.what());
+    message(stderr, "rlg-run: bad calibration: {}\n", e.what());
     return 2;
   } catch (const rlg::host::SettingsError& e) {
     // The setting as the user gave it: an option, or the capture's or scenario's value.
@@ -351,13 +355,13 @@ int main(int argc, char** argv) {
                        : f == "window_half_width"   ? " (--window)"
                        : f == "estimate_records"    ? " (--estimate, --estimate-slices)"
                                                     : "";
-    rlg::host::message(stderr, "rlg-run: invalid firmware configuration{}: {}\n", from, e.what());
+    message(stderr, "rlg-run: invalid firmware configuration{}: {}\n", from, e.what());
     return 2;
   } catch (const rlg::sim::ScenarioError& e) {
-    rlg::host::message(stderr, "rlg-run: invalid scenario: {}\n", e.what());
+    message(stderr, "rlg-run: invalid scenario: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    rlg::host::message(stderr, "rlg-run: {}\n", e.what());
+    message(stderr, "rlg-run: {}\n", e.what());
     return 1;
   }
 }

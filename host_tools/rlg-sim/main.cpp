@@ -22,6 +22,8 @@
 #include "rlg/sim/units.hpp"
 #include "rlg/sim/validation.hpp"
 
+using rlg::host::message;
+
 namespace {
 
 using namespace rlg::sim;
@@ -106,14 +108,14 @@ int main(int argc, char** argv) {
   if (list) {
     for (const auto& n : builtin_scenario_names()) {
       const Scenario s = load_scenario(n);
-      rlg::host::message(stdout, "{:12s} {}\n", n, s.description);
+      message(stdout, "{:12s} {}\n", n, s.description);
     }
     return 0;
   }
   if (!show.empty()) {
     const auto text = builtin_scenario_text(show);
     if (text.empty()) {
-      rlg::host::message(stderr, "rlg-sim: no built-in scenario \"{}\"\n", show);
+      message(stderr, "rlg-sim: no built-in scenario \"{}\"\n", show);
       return 2;
     }
     rlg::host::write_message(stdout, text);
@@ -122,17 +124,17 @@ int main(int argc, char** argv) {
 
   const bool to_stdout = out_dir == "-";
   if (to_stdout != !meta_dir.empty()) {
-    rlg::host::message(stderr, "rlg-sim: {}\n", to_stdout ? "--out - needs --meta DIR for the sidecar and the truth files"
+    message(stderr, "rlg-sim: {}\n", to_stdout ? "--out - needs --meta DIR for the sidecar and the truth files"
                                                           : "--meta is for --out - (the samples to stdout)");
     return 2;
   }
   if (to_stdout && streams.stdout_closed) {
-    rlg::host::message(stderr, "rlg-sim: --out -: stdout is closed (started with >&-): nowhere to write the samples; "
+    message(stderr, "rlg-sim: --out -: stdout is closed (started with >&-): nowhere to write the samples; "
                        "nothing written\n");
     return 2;
   }
   if (to_stdout && ::isatty(STDOUT_FILENO)) {
-    rlg::host::message(stderr, "rlg-sim: --out -: stdout is a terminal; pipe the samples on (rlg-sim ... --out - --meta "
+    message(stderr, "rlg-sim: --out -: stdout is a terminal; pipe the samples on (rlg-sim ... --out - --meta "
                        "DIR | rlg-run --raw - ...)\n");
     return 2;
   }
@@ -167,10 +169,10 @@ int main(int argc, char** argv) {
       rlg::host::check_run_files(inputs, outputs);
     }
   } catch (const ScenarioError& e) {
-    rlg::host::message(stderr, "rlg-sim: invalid scenario: {}\n", e.what());
+    message(stderr, "rlg-sim: invalid scenario: {}\n", e.what());
     return 2;
   } catch (const rlg::host::UsageError& e) {
-    rlg::host::message(stderr, "rlg-sim: {}\n", e.what());
+    message(stderr, "rlg-sim: {}\n", e.what());
     return rlg::host::kUsageExit;
   }
 
@@ -230,9 +232,10 @@ int main(int argc, char** argv) {
                           {"real_time_factor", wall > 0 ? simulated_s / wall : 0.0},
                           {"clipped_codes", sim.stats().clipped_samples}};
     if (stopped) {
-      run["interrupted"] = {{"signal", rlg::host::interrupted() ? nlohmann::json(rlg::host::interrupt_name()) : nullptr},
-                            {"signals_received", rlg::host::interrupt_count()},
-                            {"sample_pairs_written", done}, {"sample_pairs_planned", total}, {"simulated_s", simulated_s}};
+      const nlohmann::json signal = rlg::host::interrupted() ? nlohmann::json(rlg::host::interrupt_name()) : nullptr;
+      run["interrupted"] = {{"signal", signal}, {"signals_received", rlg::host::interrupt_count()},
+                            {"sample_pairs_written", done}, {"sample_pairs_planned", total},
+                            {"simulated_s", simulated_s}};
       if (!stream_closed.empty()) run["interrupted"]["stream_closed"] = stream_closed;
     }
     if (writer) {
@@ -244,31 +247,31 @@ int main(int argc, char** argv) {
       rf.commit();
     }
     rlg::host::write_message(text, report_text(sim, report));
-    rlg::host::message(text, "  speed: {:.1f} s simulated in {:.1f} s wall ({:.1f}x real time); {} clipped ADC codes\n",
+    message(text, "  speed: {:.1f} s simulated in {:.1f} s wall ({:.1f}x real time); {} clipped ADC codes\n",
                        simulated_s, wall, simulated_s / wall, sim.stats().clipped_samples);
     if (writer && to_stdout) {
-      rlg::host::message(text, "  wrote {} sample pairs to stdout; {}/capture.json, truth_crossings.csv, "
+      message(text, "  wrote {} sample pairs to stdout; {}/capture.json, truth_crossings.csv, "
                          "truth_periods.csv, report.json\n", done, meta_dir);
     } else if (writer) {
-      rlg::host::message(stdout, "  wrote {}/capture.bin, capture.json, truth_crossings.csv, truth_periods.csv, "
+      message(stdout, "  wrote {}/capture.bin, capture.json, truth_crossings.csv, truth_periods.csv, "
                          "report.json\n", out_dir);
     }
     if (!stream_closed.empty()) {
-      rlg::host::message(stderr, "rlg-sim: {}{}; kept {}/capture.json (its sample_pairs: the {} pairs written, "
+      message(stderr, "rlg-sim: {}{}; kept {}/capture.json (its sample_pairs: the {} pairs written, "
                          "run.interrupted), the truth files up to there and report.json\n", stream_closed,
                          rlg::host::interrupted() ? fmt::format(", after {}", rlg::host::interrupt_text()) : "",
                          meta_dir, done);
       return rlg::host::interrupted() ? rlg::host::kInterruptedExit : 1;
     }
     if (stopped) {
-      rlg::host::message(stderr, "rlg-sim: interrupted by {} after {} of {} sample pairs ({:.3f} of {:.1f} s){}\n",
+      message(stderr, "rlg-sim: interrupted by {} after {} of {} sample pairs ({:.3f} of {:.1f} s){}\n",
                          rlg::host::interrupt_text(), done, total, simulated_s, sc.duration_s,
                          writer ? ": the capture and its sidecar hold the pairs written, the truth files run up to there"
                                 : "");
       return rlg::host::kInterruptedExit;
     }
   } catch (const std::exception& e) {
-    rlg::host::message(stderr, "rlg-sim: {}\n", e.what());
+    message(stderr, "rlg-sim: {}\n", e.what());
     return 1;
   }
   return 0;
