@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <csignal>
+#include <cstring>
 
 namespace rlg::host {
 
@@ -46,6 +47,19 @@ void write_message(std::FILE* stream, std::string_view text) noexcept {
     __fpurge(stream);
     std::clearerr(stream);
   }
+}
+
+bool write_data(std::string_view text, std::string_view program, std::string_view what) noexcept {
+  errno = 0;
+  if (std::fwrite(text.data(), 1, text.size(), stdout) == text.size() && std::fflush(stdout) == 0) return true;
+  const int e = errno != 0 ? errno : EIO;
+  __fpurge(stdout);
+  std::clearerr(stdout);
+  try {
+    message(stderr, "{}: stdout: {} could not be written: {}\n", program, what, std::strerror(e));
+  } catch (...) {  // formatting it failed (out of memory): the exit code still says so
+  }
+  return false;
 }
 
 }  // namespace rlg::host

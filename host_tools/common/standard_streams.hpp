@@ -14,7 +14,7 @@
 // `2>/dev/full`, `| head` that has gone) is dropped, never thrown, so it
 // cannot change the result: the records are still written whole and the exit
 // code says what happened to the data. Data written to stdout (rlg-sim --out
-// -, rlg-point's row) is not a message: its writes are checked.
+// -, rlg-point's row, write_data()) is not a message: its writes are checked.
 #pragma once
 
 #include <cstdio>
@@ -36,6 +36,11 @@ StandardStreams guard_standard_streams();
 
 /// Write `text` to `stream` and flush it; dropped if that fails.
 void write_message(std::FILE* stream, std::string_view text) noexcept;
+
+/// The program's data on stdout (a row, a scenario to copy): written and
+/// flushed, or false with "PROGRAM: stdout: WHAT could not be written:
+/// reason" on stderr.
+bool write_data(std::string_view text, std::string_view program, std::string_view what) noexcept;
 
 template <typename... Args>
 void message(std::FILE* stream, fmt::format_string<Args...> format, Args&&... args) {

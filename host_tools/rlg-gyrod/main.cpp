@@ -18,8 +18,6 @@
 #include "run_files.hpp"
 #include "standard_streams.hpp"
 
-using rlg::host::message;
-
 int main(int argc, char** argv) {
   using namespace rlg::gyrod;
   rlg::host::guard_standard_streams();
@@ -137,9 +135,9 @@ int main(int argc, char** argv) {
                                             cfg.can_bitrate, cfg.can_fd ? fmt::format(", data {} bit/s", cfg.can_data_bitrate) : "",
                                             cfg.output_rate_hz);
   if (check_config) {
-    message(stdout, "{}\nbus load: {}\nlibgpiod: {} (v{} API)\n", to_json(cfg).dump(2), load_text,
-                       RLG_GPIOD_VERSION, RLG_GPIOD_API);
-    return kExitOk;
+    const std::string text = fmt::format("{}\nbus load: {}\nlibgpiod: {} (v{} API)\n", to_json(cfg).dump(2), load_text,
+                                         RLG_GPIOD_VERSION, RLG_GPIOD_API);
+    return rlg::host::write_data(text, "rlg-gyrod", "the configuration") ? kExitOk : kExitFailure;
   }
   if (load > 0.5) {
     log.warning("records take {}: above 50 %, frames will queue behind other traffic and whole records be dropped; lower "

@@ -163,15 +163,6 @@ std::string read_all(const std::string& file) {
   return out;
 }
 
-/// The program's data on stdout (a row, resolved points): every write
-/// checked, unlike its messages; false (said on stderr) when it failed.
-bool write_data(const std::string& text) {
-  if (std::fwrite(text.data(), 1, text.size(), stdout) == text.size() && std::fflush(stdout) == 0) return true;
-  message(stderr, "rlg-point: stdout: {} could not be written: {}\n", text.size() > 200 ? "the row" : text,
-                     std::strerror(errno));
-  return false;
-}
-
 json opt(const std::optional<double>& v) { return v && std::isfinite(*v) ? json(*v) : json(nullptr); }
 
 json run_point(const Point& p, bool quiet) {
@@ -292,7 +283,7 @@ int main(int argc, char** argv) {
     message(stderr, "rlg-point: stdout is closed (started with >&-): nowhere to write the result\n");
     return 2;
   }
-  if (version) return write_data(fmt::format("{}\n", RLG_POINT_VERSION)) ? 0 : 1;
+  if (version) return rlg::host::write_data(fmt::format("{}\n", RLG_POINT_VERSION), "rlg-point", "the version") ? 0 : 1;
   if (!show.empty()) {
     std::string text;
     try {
@@ -303,7 +294,7 @@ int main(int argc, char** argv) {
       message(stderr, "rlg-point: invalid scenario: {}: {}\n", show, e.what());
       return 2;
     }
-    return write_data(text) ? 0 : 1;
+    return rlg::host::write_data(text, "rlg-point", "the scenario") ? 0 : 1;
   }
   if (input.empty()) {
     message(stderr, "rlg-point: give a point file (or - for stdin)\n");
@@ -338,7 +329,7 @@ int main(int argc, char** argv) {
       message(stderr, "rlg-point: invalid point: {}:{}: {}\n", source, n, e.what());
       return 2;
     }
-    return write_data(out) ? 0 : 1;
+    return rlg::host::write_data(out, "rlg-point", "the resolved points") ? 0 : 1;
   }
   Point p;
   try {
@@ -350,7 +341,7 @@ int main(int argc, char** argv) {
   try {
     // The row is the point's whole result: a failed write (a closed pipe, a
     // full disk) must not look like success to rlg-sweep.
-    return write_data(run_point(p, quiet).dump() + "\n") ? 0 : 1;
+    return rlg::host::write_data(run_point(p, quiet).dump() + "\n", "rlg-point", "the row") ? 0 : 1;
   } catch (const std::exception& e) {
     message(stderr, "rlg-point: {}\n", e.what());
     return 1;

@@ -118,8 +118,7 @@ int main(int argc, char** argv) {
       message(stderr, "rlg-sim: no built-in scenario \"{}\"\n", show);
       return 2;
     }
-    rlg::host::write_message(stdout, text);
-    return 0;
+    return rlg::host::write_data(text, "rlg-sim", "the scenario") ? 0 : 1;
   }
 
   const bool to_stdout = out_dir == "-";

@@ -529,6 +529,9 @@ def failing_messages_change_nothing():
         p = proc([exe("rlg-point"), "-q", os.path.join(d, "point.json")], stdout=full)
         check(p.returncode == 1 and "stdout: the row could not be written: No space left on device" in p.stderr,
               f"rlg-point >/dev/full: {p.returncode} {p.stderr}")
+        p = proc([exe("rlg-sim"), "--show-scenario", "paper"], stdout=full)
+        check(p.returncode == 1 and "stdout: the scenario could not be written: No space left on device" in p.stderr,
+              f"rlg-sim --show-scenario >/dev/full: {p.returncode} {p.stderr}")
         p = proc([exe("rlg-sim"), "-d", "1", "--out", "-", "--meta", os.path.join(d, "m"), "-q"], stdout=full)
         check(p.returncode == 1 and "stdout: write failed after 0 sample pairs: No space left on device" in p.stderr,
               f"rlg-sim --out - >/dev/full: {p.returncode} {p.stderr}")
