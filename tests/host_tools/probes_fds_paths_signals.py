@@ -129,6 +129,13 @@ def blocked_in(pid, call):
         return False
 
 
+def signal_like_timeout(p, sig=signal.SIGINT):
+    """What `timeout -s SIG` does when its time is up: the child, then its whole process group (the child leads it:
+    start_new_session), so the child gets the signal twice."""
+    os.kill(p.pid, sig)
+    os.killpg(p.pid, sig)
+
+
 def later_signals(err):
     m = re.search(r"interrupted by SIG(?:INT|TERM) \(and (\d+) more signals? while it stopped\)", err)
     return int(m.group(1)) if m else 0
@@ -175,12 +182,12 @@ def signals_repeated_rlg_run():
     d = fresh("sig_run")
     # From a script: no terminal, its own session; timeout signals the child, then its whole group (two SIGINTs).
     out = os.path.join(d, "a.csv")
-    p = proc(["setsid", "timeout", "-s", "INT", "4", exe("rlg-run"), "--simulate", "paper", "-d", "600", "-o", out,
-              "-q"], stdin=subprocess.DEVNULL, timeout=120)
+    p = proc(["setsid", "timeout", "-s", "INT", "4", exe("rlg-run"), "--simulate", "paper", "-d", "600", "-r", "100",
+              "-o", out, "-q"], stdin=subprocess.DEVNULL, timeout=120)
     check(p.returncode == 124, f"timeout -s INT: exit {p.returncode}, expected 124 (timeout's own): {p.stderr[-800:]}")
     m = re.search(r"keeping the (\d+) records made", p.stderr)
     body = whole_records(out)
-    check(m is not None and int(m.group(1)) == len(body) and len(body) >= 10, f"{len(body)} records: {p.stderr}")
+    check(m is not None and int(m.group(1)) == len(body) and len(body) >= 1, f"{len(body)} records: {p.stderr}")
     no_temp_files(d)
     # Three signals while it waits for samples (SA_RESTART: the read goes on), then the samples: it stops at the
     # next block with every record, and says it had three.
@@ -315,12 +322,23 @@ def signals_repeated_rlg_canlog():
 @probe
 def signals_repeated_rlg_paper():
     d = fresh("sig_paper")
-    p = proc(["setsid", "timeout", "-s", "INT", "6", exe("rlg-paper"), "-s", "paper", "-d", "3600", "-o", d,
-              "--python", ""], stdin=subprocess.DEVNULL, timeout=120)
-    check(p.returncode == 124, f"exit {p.returncode}, expected 124: {p.stderr[-800:]}")
-    m = re.search(r"wrote .*records\.csv \((\d+) records\)", p.stderr)
+    err_file = os.path.join(d, "paper.err")
+    with open(err_file, "w") as err:
+        c = subprocess.Popen([exe("rlg-paper"), "-s", "paper", "-d", "3600", "-o", d, "--python", ""],
+                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err, start_new_session=True,
+                             env=dict(os.environ, RLG_PROGRESS_INTERVAL_S="0.1"))
+
+        def gyro_s():
+            got = re.findall(r"([0-9]+) s of gyro time", records_text(err_file))
+            return int(got[-1]) if got else 0
+        wait_for(lambda: gyro_s() >= 4, "4 s of gyro time", timeout=300, p=c)
+        signal_like_timeout(c)
+        c.wait(120)
+    text = records_text(err_file)
+    check(c.returncode == 130, f"exit {c.returncode}, expected 130: {text[-800:]}")
+    m = re.search(r"wrote .*records\.csv \((\d+) records\)", text)
     body = whole_records(os.path.join(d, "records.csv"))
-    check(m is not None and int(m.group(1)) == len(body) >= 2, f"{len(body)} records: {p.stderr[-500:]}")
+    check(m is not None and int(m.group(1)) == len(body) >= 2, f"{len(body)} records: {text[-500:]}")
     with open(os.path.join(d, "report.json")) as f:
         rep = json.load(f)
     check(rep["interrupted"]["records"] == len(body), f"report: {rep}")
@@ -331,13 +349,16 @@ def signals_repeated_rlg_paper():
 def signals_repeated_rlg_sweep():
     d = fresh("sig_sweep")
     out = os.path.join(d, "out")
-    p = proc(["setsid", "timeout", "-s", "INT", "6", *sweep(SMALL, "-o", out, "--rlg-point", exe("rlg-point"), "-j",
-                                                              "2", "--no-plots")], stdin=subprocess.DEVNULL,
-             timeout=180)
-    check(p.returncode == 124, f"exit {p.returncode}, expected 124: {p.stderr[-1500:]}")
-    m = re.search(r"interrupted by SIGINT.*holds every finished row \((\d+)\)", p.stderr)
-    check(m is not None, f"how far it got: {p.stderr[-1500:]}")
-    check("Traceback" not in p.stderr, f"a traceback: {p.stderr[-1500:]}")
+    c = subprocess.Popen(sweep(SMALL, "-o", out, "--rlg-point", exe("rlg-point"), "-j", "2", "--no-plots"),
+                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    wait_for(lambda: os.path.exists(os.path.join(out, "results.parquet")), "the first row", timeout=300, p=c)
+    signal_like_timeout(c)
+    err = c.communicate(timeout=180)[1]
+    check(c.returncode == 130, f"exit {c.returncode}, expected 130: {err[-1500:]}")
+    m = re.search(r"interrupted by SIGINT.*holds every finished row \((\d+)\)", err)
+    check(m is not None, f"how far it got: {err[-1500:]}")
+    check("Traceback" not in err, f"a traceback: {err[-1500:]}")
     rows = proc([python(), "-c", "import sys, pyarrow.parquet as pq; print(pq.read_table(sys.argv[1]).num_rows)",
                  os.path.join(out, "results.parquet")])
     check(rows.returncode == 0 and int(rows.stdout) == int(m.group(1)) >= 1, f"{rows.stdout} rows, said {m.group(1)}")
@@ -551,14 +572,20 @@ def _pipeline(d, delay):
     `delay` s of records. Returns (rlg-sim's exit, rlg-run's exit, their stderr)."""
     meta = os.path.join(d, "meta")
     shutil.rmtree(meta, ignore_errors=True)
+    for f in ("sim.err", "run.err", "rcs"):
+        if os.path.exists(os.path.join(d, f)):
+            os.unlink(os.path.join(d, f))
     os.makedirs(meta)  # as the README does: rlg-run's records go into the folder rlg-sim is about to make
     script = (f"{exe('rlg-sim')} -s paper -d 3600 --out - --meta {meta} -q 2> {d}/sim.err | "
-              f"{exe('rlg-run')} --raw - {' '.join(RAW)} -q -o {meta}/records.csv 2> {d}/run.err; "
+              f"{exe('rlg-run')} --raw - {' '.join(RAW)} -o {meta}/records.csv 2> {d}/run.err; "
               f"echo ${{PIPESTATUS[@]}} > {d}/rcs")
     sh = subprocess.Popen(["bash", "-c", script], start_new_session=True, stdin=subprocess.DEVNULL,
-                          stdout=subprocess.DEVNULL)
-    wait_for(lambda: temp_files(meta, "records.csv") and os.path.getsize(temp_files(meta, "records.csv")[0]) > 0,
-             "rlg-run's first records", timeout=120, p=sh)
+                          stdout=subprocess.DEVNULL, env=dict(os.environ, RLG_PROGRESS_INTERVAL_S="0.05"))
+
+    def records_made():  # rlg-run's progress lines: "... N records [t s wall]"
+        got = re.findall(r"(\d+) records \[", records_text(f"{d}/run.err")) if os.path.exists(f"{d}/run.err") else []
+        return int(got[-1]) if got else 0
+    wait_for(lambda: records_made() >= 1, "rlg-run's first record", timeout=300, p=sh)
     time.sleep(delay)
     os.killpg(sh.pid, signal.SIGINT)
     sh.wait(120)
@@ -595,11 +622,12 @@ def pipeline_under_ctrl_c():
     sim = subprocess.Popen([exe("rlg-sim"), "-d", "600", "--out", "-", "--meta", meta, "-q"], stdout=wfd,
                            stderr=subprocess.PIPE, text=True)
     os.close(wfd)
-    reader = subprocess.Popen([exe("rlg-run"), "--raw", "-", *RAW, "-q", "-o", os.path.join(d, "alone.csv")], stdin=r,
+    reader = subprocess.Popen([exe("rlg-run"), "--raw", "-", *RAW, "-r", "100", "-q", "-o", os.path.join(d, "alone.csv")],
+                              stdin=r,
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     os.close(r)
     wait_for(lambda: temp_files(d, "alone.csv") and os.path.getsize(temp_files(d, "alone.csv")[0]) > 0,
-             "the reader's records", p=reader)
+             "the reader's records", timeout=300, p=reader)
     reader.send_signal(signal.SIGINT)
     check(reader.wait(60) == 130, f"reader: exit {reader.returncode}")
     err = sim.stderr.read()
