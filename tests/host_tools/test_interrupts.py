@@ -229,11 +229,13 @@ def test_rlg_canlog():
     # Something produced: the copy of the traffic has passed its first 8 kB buffer.
     c.wait_for(lambda: temp_size(d, "copy.log") >= 8192, "8 kB of the candump copy")
     # Everything sent is read: it waits in read(2) on the FIFO for more (the kernel says so), or give it a second.
-    def waiting():
+    def waiting():  # asleep in read(2) (syscall 0 on x86_64; wchan's name changes with the kernel: anon_pipe_read)
         try:
-            with open(f"/proc/{c.p.pid}/wchan") as f:
-                return f.read().strip() == "pipe_read"
-        except OSError:
+            with open(f"/proc/{c.p.pid}/stat") as f:
+                state = f.read().rsplit(")", 1)[1].split()[0]
+            with open(f"/proc/{c.p.pid}/syscall") as f:
+                return state == "S" and f.read().split()[0] == "0"
+        except (OSError, IndexError):
             return False
     t0 = time.monotonic()
     while not waiting() and time.monotonic() - t0 < 30:
