@@ -41,7 +41,9 @@ set_tests_properties(rlg_run.bad_config PROPERTIES
 
 # Streams: rlg-sim's samples on stdout (--out - --meta DIR) through a pipe into rlg-run, no capture on disk: the
 # records equal the replay of the same capture from its file. A cut stream gives a prefix of them and says where
-# it ended. The reader of rlg-sim's stdout going away is a message and exit code 1, not a death by SIGPIPE (141).
+# it ended. The reader of rlg-sim's stdout going away is a message and exit code 1, not a death by SIGPIPE (141),
+# and the sidecar of the pairs written stays. (No ';' in these expressions: CMake would split one into two, either
+# of which passes.)
 set(streams sh ${CMAKE_CURRENT_SOURCE_DIR}/test_streams.sh)
 set(bin $<TARGET_FILE_DIR:rlg-run>)
 add_test(NAME rlg_run.stream_from_rlg_sim_equals_the_file COMMAND ${streams} pipe ${bin} ${out})
@@ -65,7 +67,7 @@ set_tests_properties(rlg_sim.stdout_is_the_capture PROPERTIES FIXTURES_REQUIRED 
   PASS_REGULAR_EXPRESSION "stdout holds capture.bin's 24000000 bytes")
 add_test(NAME rlg_sim.stdout_reader_goes_away COMMAND ${streams} epipe ${bin} ${out})
 set_tests_properties(rlg_sim.stdout_reader_goes_away PROPERTIES
-  PASS_REGULAR_EXPRESSION "rlg-sim: stdout: the reader closed the stream \\(broken pipe\\) after [0-9]+ sample pairs; stopped, no sidecar written.*rlg-sim exit 1")
+  PASS_REGULAR_EXPRESSION "rlg-sim: stdout: the reader closed the stream \\(broken pipe\\) after [0-9]+ sample pairs. kept epipe_meta/capture.json .*rlg-sim exit 1: the sidecar holds the [0-9]+ pairs written")
 add_test(NAME rlg_sim.stdout_needs_meta COMMAND rlg-sim -d 1 --out -)
 set_tests_properties(rlg_sim.stdout_needs_meta PROPERTIES PASS_REGULAR_EXPRESSION "--out - needs --meta DIR")
 # rlg-paper on two threads (the simulator's integration in one; its readout and the firmware in the other): the same records as on one.
@@ -90,7 +92,9 @@ set_tests_properties(progress.rlg_sim_log_lines progress.rlg_run_log_lines progr
 # Issue 12's probes (no silent loss): every output checked and whole, every
 # refusal leaving an existing output as it was, numbers range-checked before
 # narrowing, readers that refuse what is cut short or out of order, and
-# SIGINT / SIGTERM sent to each long-running program. Standard-library Python.
+# SIGINT / SIGTERM sent to each long-running program; issue 22's: the same
+# whatever the descriptors, pipes, paths and signals. Standard-library Python
+# (rlg-sweep's probes with RLG_PYTHON).
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   set(_probes ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/probes.py $<TARGET_FILE_DIR:rlg-run> ${out}/probes
@@ -106,7 +110,14 @@ if(Python3_Interpreter_FOUND)
                 sidecar_bits_and_types capture_is_a_folder calibration_q40_never_wraps calibration_fields_must_agree
                 calib_refuses_a_non_finite_result records_cut_in_the_last_field records_sequence_must_be_whole_and_rising
                 records_time_must_increase allan_never_joins_across_flagged_records canlog_skips_and_reports_malformed_lines
-                canlog_reports_swapped_records_as_out_of_order)
+                canlog_reports_swapped_records_as_out_of_order
+                # issue 22 (probes_fds_paths_signals.py): file descriptors, pipes, paths and signals
+                sweep_table_reader_exits_cleanly signals_repeated_rlg_run signals_repeated_rlg_sim
+                signals_repeated_rlg_calib signals_repeated_rlg_allan signals_repeated_rlg_canlog
+                signals_repeated_rlg_paper signals_repeated_rlg_sweep outputs_never_replace_inputs
+                closed_standard_streams failing_messages_change_nothing pipeline_under_ctrl_c
+                killed_runs_leftovers_are_named canlog_conflicting_duplicates command_line_refusals_exit_2
+                sweep_options_and_outputs smaller_items)
     add_test(NAME robust.${probe} COMMAND ${_probes} ${probe})
     set_tests_properties(robust.${probe} PROPERTIES FIXTURES_REQUIRED "capture;robust" TIMEOUT 600
                          PASS_REGULAR_EXPRESSION "${probe}: ok"
