@@ -142,7 +142,7 @@ gtest_discover_tests(test_calibration DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 90
 add_test(NAME rlg_calib.from_rlg_run COMMAND ${CMAKE_COMMAND} -E env
          sh -c "$<TARGET_FILE:rlg-run> --simulate paper -d 70 -o ${out}/cal_records.csv -q && $<TARGET_FILE:rlg-calib> ${out}/cal_records.csv --arcsec-per-count 0.60555 -o ${out}/calibration.json")
 set_tests_properties(rlg_calib.from_rlg_run PROPERTIES
-  PASS_REGULAR_EXPRESSION "lock-in 1[01][0-9]\\.[0-9]+ deg/h .*offset angle (29|30)\\.[0-9]+ deg")
+  PASS_REGULAR_EXPRESSION "lock-in 1[01][0-9]\\.[0-9]+ \\+- 0\\.[0-9]+ deg/h .*offset angle (29|30)\\.[0-9]+ \\+- 0\\.[0-9]+ deg")
 add_test(NAME rlg_calib.bad_records COMMAND rlg-calib ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
 set_tests_properties(rlg_calib.bad_records PROPERTIES PASS_REGULAR_EXPRESSION "bad records: .*CMakeLists.txt:2: expected the header")
 
