@@ -39,7 +39,8 @@ rlg_embed_text(${CMAKE_CURRENT_BINARY_DIR}/builtin_paper_noisy.cpp rlg::sim::bui
                ${root}/sim/scenarios/paper-noisy.json)
 add_library(fuzz_canlog STATIC
   ${root}/host_tools/common/candump.cpp ${root}/host_tools/common/records.cpp ${root}/host_tools/common/output_file.cpp
-  ${root}/host_tools/common/interrupt.cpp ${root}/host_tools/common/calibration.cpp
+  ${root}/host_tools/common/interrupt.cpp ${root}/host_tools/common/standard_streams.cpp
+  ${root}/host_tools/common/calibration.cpp
   ${root}/host_tools/common/pipeline_setup.cpp ${root}/host_tools/common/allan.cpp ${root}/host_tools/common/nnls.cpp
   ${root}/host_tools/rlg-canlog/decoder.cpp
   ${root}/hal/replay/capture_format.cpp ${root}/hal/replay/adc_source.cpp ${root}/hal/replay/stream_adc_source.cpp
