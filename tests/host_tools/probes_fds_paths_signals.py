@@ -41,6 +41,9 @@ RAW = ["--fs", "2000000", "--bits", "14", "--dither-frequency", "359"]
 COLUMNS = "sequence,t_end_s,x_counts,y_samples,z_samples,g_counts,status,crossings"
 
 
+# A record on the bus: CAN protocol version 2's seven classic frames, 0x110..0x116 (firmware/can-protocol.md).
+FRAMES_PER_RECORD = 7
+
 def exe(name):
     if name == "rlg-gyrod":  # built in a folder of its own (host_tools/rlg-gyrod/)
         return os.path.join(P.BIN, name, name)
@@ -217,7 +220,7 @@ def signals_repeated_rlg_run():
     body = whole_records(out)
     with open(log) as f:
         lines = f.read().split("\n")[:-1]
-    check(len(body) >= 90 and len(lines) == 6 * len(body), f"{len(body)} records, {len(lines)} candump lines")
+    check(len(body) >= 90 and len(lines) == FRAMES_PER_RECORD * len(body), f"{len(body)} records, {len(lines)} candump lines")
     no_temp_files(d)
 
 
@@ -302,7 +305,7 @@ def signals_repeated_rlg_canlog():
                           "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     whole = 100
     with open(fifo, "w") as wr:
-        wr.write("\n".join(lines[:6 * whole]) + "\n")
+        wr.write("\n".join(lines[:FRAMES_PER_RECORD * whole]) + "\n")
         wr.flush()
         wait_for(lambda: blocked_in(c.pid, "read"), "rlg-canlog waiting for frames", p=c)
         time.sleep(0.2)
@@ -312,7 +315,7 @@ def signals_repeated_rlg_canlog():
     check(c.returncode == 130, f"exit {c.returncode}, expected 130: {o[-500:]} {err[-500:]}")
     check(whole_records(out) == read_csv_records(w("bus.csv"))[:whole], "the records sent")
     with open(copy) as f:
-        check(f.read().split("\n")[:-1] == lines[:6 * whole], "the candump copy: every line received")
+        check(f.read().split("\n")[:-1] == lines[:FRAMES_PER_RECORD * whole], "the candump copy: every line received")
     with open(summary) as f:
         s = json.load(f)
     check(s["interrupted"] == "SIGINT" and s["records"] == whole, f"summary: {s['interrupted']}, {s['records']}")
@@ -728,11 +731,11 @@ def canlog_conflicting_duplicates():
         if k == starts[60] + 1 and " 111#" in ln:  # record 60's X frame twice, the same: a harmless repeat
             out.append(ln)
         if k == starts[81] - 1:  # record 80 again, whole, after itself: its X different
-            rec80 = [x for x in lines[starts[80]:starts[81]] if re.search(r" 11[0-5]#", x)]
+            rec80 = [x for x in lines[starts[80]:starts[81]] if re.search(r" 11[0-6]#", x)]
             again = [frame_line(x, bytearray(data_of(x)[:1]) + bytearray([data_of(x)[1] ^ 1]) + data_of(x)[2:])
                      if " 111#" in x else x for x in rec80]
             out += again
-            conflicts[80] = (starts[80] + 2 + 6, len(out))  # where each copy completed (its last frame)
+            conflicts[80] = (starts[80] + 2 + FRAMES_PER_RECORD, len(out))  # where each copy completed (its last frame)
     log = w("conflict_bus.log")
     with open(log, "w") as f:
         f.write("\n".join(out) + "\n")
