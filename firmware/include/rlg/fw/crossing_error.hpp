@@ -4,7 +4,7 @@
 // window of +-T samples is fitted by least squares with the known-frequency
 // harmonic model
 //     phi(n) = c0 + c1 n + B cos(w n) + D sin(w n),   w = pi / H,
-// H the measured dither half period (tests/firmware/study/DESIGN.md: four
+// H the measured dither half period (studies/turnaround/DESIGN.md: four
 // unknowns instead of a polynomial's seven, on a window as long as the dither
 // stays harmonic: the +-45 deg of dither phase around the turnaround where
 // noise injection leaves the amplitude alone, less 8 us; +-340 us at 359 Hz).

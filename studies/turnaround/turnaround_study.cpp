@@ -80,7 +80,7 @@
 // the front-end correction in force), instants.bin (the same for +-4 samples
 // around every record end), crossings.csv (firmware and matched
 // truth per turnaround), records.csv (10-ms records with their truth) and
-// meta.json; tests/firmware/study/ reads them.
+// meta.json; studies/turnaround/ reads them.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

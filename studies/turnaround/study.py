@@ -344,7 +344,9 @@ def run_study(path, quick=False):
     return out
 
 
-REPLAY = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "build", "release", "tests", "firmware",
+# The C++ copy's replay program (removed with studies/turnaround/m4: the firmware now runs the design); where an
+# old build still has it, the comparison runs, otherwise design_eval(which="cpp") gives None.
+REPLAY = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "build", "release", "tests", "firmware",
                       "fw_harmonic_replay")
 
 
