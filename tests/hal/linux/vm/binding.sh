@@ -54,8 +54,14 @@ run faults --drop 150:3 --corrupt-crc 300 -- rlg-gyrod -i vcan0 --can-classic
 printf '{"a_q40": 152000000, "b_q40": -87000000}\n' > /tmp/cal.json
 rlg_start_adc_emu --capture "$cap" --done-file /tmp/down.done
 start_canlog down
-( sleep 0.8
-  "$RLG_BIN/rlg-canlog" -i vcan0 --set-calibration /tmp/cal.json --query-status --ack-timeout 5 \
+# The commands wait for the daemon to say it is running (its log): a sanitizer
+# build under TCG gets there seconds after the 0.8 s a release build needs, and
+# answers as slowly (the ACK timeout only bounds a failure). set +e: a refused command
+# still leaves its exit status and the outage still comes.
+( set +e
+  sleep 0.8
+  i=0; while ! grep -q '^<5>running:' "$RLG_OUT/down.log" 2>/dev/null && [ $i -lt 1200 ]; do sleep 0.1; i=$((i + 1)); done
+  "$RLG_BIN/rlg-canlog" -i vcan0 --set-calibration /tmp/cal.json --query-status --ack-timeout 60 \
       > "$RLG_OUT/cmd.txt" 2>&1; echo $? > "$RLG_OUT/cmd.rc"
   sleep 0.2; ip link set vcan0 down; sleep 1; ip link set vcan0 up ) & outage=$!
 set +e
